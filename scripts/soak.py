@@ -85,16 +85,17 @@ def memory_summary(samples, warmup_s):
     return out
 
 
-RECORDER_LINE = re.compile(r'recorder: received (\d+), written (\d+), rejected (\d+) -> (.*)')
+RECORDER_LINE = re.compile(
+    r'recorder: received (\d+), written (\d+), rejected (\d+), lost (\d+) -> (.*)')
 
 
 def parse_recorder_exit(text):
     found = RECORDER_LINE.findall(text)
     if not found:
         return None
-    received, written, rejected, files = found[-1]
+    received, written, rejected, lost, files = found[-1]
     return {'received': int(received), 'written': int(written), 'rejected': int(rejected),
-            'files': [p.strip() for p in files.split(',')]}
+            'lost': int(lost), 'files': [p.strip() for p in files.split(',')]}
 
 
 def bag_counts(files):
@@ -425,7 +426,7 @@ def print_report(r):
               f'slope {"-" if slope is None else f"{slope:+.0f}"} KiB/h')
     rec = r.get('recorder_exit') or {}
     print(f'recorder: received {rec.get("received")}, written {rec.get("written")}, '
-          f'rejected {rec.get("rejected")}; bag message count '
+          f'rejected {rec.get("rejected")}, lost {rec.get("lost")}; bag message count '
           f'{r["bag"].get("message_count")}')
     print(f'bag topics: {r["bag"].get("per_topic")}')
     if r.get('loss_check'):

@@ -15,18 +15,8 @@ REPO_ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 @pytest.fixture
 def ros_env():
-    """A :class:`harness.RosTestEnv` with a single-threaded executor, closed after the test."""
+    """A :class:`harness.RosTestEnv`, closed after the test."""
     env = RosTestEnv()
-    try:
-        yield env
-    finally:
-        env.close()
-
-
-@pytest.fixture
-def ros_env_mt():
-    """Like ``ros_env`` with a multi-threaded executor."""
-    env = RosTestEnv(multi_threaded=True)
     try:
         yield env
     finally:

@@ -12,17 +12,18 @@ import time
 
 from domains import claim_domain
 import rclpy
-from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 
 
 class RosTestEnv:
-    """A private rclpy context with one executor, torn down by :meth:`close`.
+    """A private rclpy context with its executors, torn down by :meth:`close`.
+
+    The nodes share one single-threaded executor that the test spins itself
+    (:meth:`spin_until`), or, after :meth:`spin_in_background`, each node has an
+    executor and a thread of its own, as if each ran in its own process.
 
     Parameters
     ----------
-    multi_threaded : bool
-        Use a ``MultiThreadedExecutor`` (for nodes whose callbacks block, such
-        as action servers waiting on results).
     own_domain : bool
         Put the context on a ROS domain of its own (default): what an earlier test
         left behind (a latched message, a node that has not died yet) cannot reach
@@ -30,17 +31,17 @@ class RosTestEnv:
         domain (``own_domain=False``), which the processes inherit.
     """
 
-    def __init__(self, multi_threaded=False, own_domain=True):
+    def __init__(self, own_domain=True):
         self.context = rclpy.Context()
         self._domain_lock = None
         self.domain_id = int(os.environ['ROS_DOMAIN_ID'])
         if own_domain:
             self.domain_id, self._domain_lock = claim_domain()
         rclpy.init(context=self.context, domain_id=self.domain_id)
-        cls = MultiThreadedExecutor if multi_threaded else SingleThreadedExecutor
-        self.executor = cls(context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
         self.nodes = []
-        self._thread = None
+        self._in_background = False
+        self._background = []  # (executor, thread) of each node spinning in the background
         self._stop = threading.Event()
 
     def node(self, name, **kwargs):
@@ -51,7 +52,10 @@ class RosTestEnv:
     def add(self, node):
         """Add an existing node (created with ``context=env.context``)."""
         self.nodes.append(node)
-        self.executor.add_node(node)
+        if self._in_background:
+            self._spin_node_in_background(node)
+        else:
+            self.executor.add_node(node)
         return node
 
     def spin_until(self, predicate, timeout=30.0, message='condition'):
@@ -62,7 +66,7 @@ class RosTestEnv:
         TimeoutError
             If the condition does not hold within ``timeout`` seconds.
         """
-        if self._thread is not None:
+        if self._in_background:
             return wait_for(predicate, timeout, message)
         deadline = time.monotonic() + timeout
         while not predicate():
@@ -72,19 +76,39 @@ class RosTestEnv:
         return True
 
     def spin_in_background(self):
-        """Spin the executor on a daemon thread (for blocking calls from the test)."""
+        """Spin every node, now and later added, on an executor and a daemon thread of its own.
+
+        The test's thread is then free for blocking calls (:func:`wait_for`). One executor per
+        node, not a ``MultiThreadedExecutor`` over all of them: that one rebuilds a wait set of
+        every node's entities for each callback and hands it to a thread pool, which ran a
+        lockstep golf shot (plant, controller, recorder) at 0.007x real time against 0.89x here.
+        """
+        nodes = [node for node in self.nodes if node in self.executor.get_nodes()]
+        for node in nodes:
+            self.executor.remove_node(node)
+        self._in_background = True
+        for node in nodes:
+            self._spin_node_in_background(node)
+
+    def _spin_node_in_background(self, node):
+        executor = SingleThreadedExecutor(context=self.context)
+        executor.add_node(node)
+
         def run():
             while not self._stop.is_set() and self.context.ok():
-                self.executor.spin_once(timeout_sec=0.01)
-        self._thread = threading.Thread(target=run, name='ros-test-executor', daemon=True)
-        self._thread.start()
+                executor.spin_once(timeout_sec=0.01)
+        thread = threading.Thread(target=run, name=f'ros-test-{node.get_name()}', daemon=True)
+        self._background.append((executor, thread))
+        thread.start()
 
     def close(self):
-        """Stop spinning, destroy the nodes, shut the executor and context down."""
+        """Stop spinning, destroy the nodes, shut the executors and context down."""
         self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=10.0)
+        for _, thread in self._background:
+            thread.join(timeout=10.0)
         try:
+            for executor, _ in self._background:
+                executor.shutdown(timeout_sec=5.0)
             self.executor.shutdown(timeout_sec=5.0)
         finally:
             for node in self.nodes:

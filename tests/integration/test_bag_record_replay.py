@@ -130,13 +130,11 @@ GAPS_MS = [5, 10, 20, 5, 40, 10] * 6  # 36 gaps, 3.6 s of bag time
 
 
 @pytest.mark.parametrize('rate', [1.0, 2.0])
-def test_replay_keeps_order_and_timing(ros_env, tmp_path, rate):
+def test_replay_keeps_order_and_content(ros_env, tmp_path, rate):
     times = _synthetic_bag(tmp_path / 'play.mcap', GAPS_MS)
     listener = ros_env.node('listener')
     arrivals = []
-    listener.create_subscription(
-        JointState, 'joint_states',
-        lambda m: arrivals.append((time.perf_counter(), m)), RELIABLE)
+    listener.create_subscription(JointState, 'joint_states', arrivals.append, RELIABLE)
     player = Player(ros_env.node('player'), tmp_path / 'play.mcap', rate=rate)
     try:
         ros_env.spin_until(
@@ -147,23 +145,58 @@ def test_replay_keeps_order_and_timing(ros_env, tmp_path, rate):
         assert player.wait(10.0) and player.error is None
     finally:
         player.close()
-    stamps = [m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec for _, m in arrivals]
+    stamps = [m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec for m in arrivals]
     assert stamps == times  # same messages, same order
-    expected = [(b - a) * 1e-9 / rate for a, b in zip(times, times[1:], strict=False)]
-    got = [b - a for (a, _), (b, _) in zip(arrivals, arrivals[1:], strict=False)]
-    # The machine is a shared 2-core one (load 2-4 while others build and test), so single
-    # gaps jitter by several ms. Robust checks: per gap length, the mean observed gap is
-    # within 4 ms of it; since the player aims at absolute deadlines there is no drift:
-    # every arrival within 80 ms of its schedule and the whole span within 3 %.
-    by_gap = {}
-    for g, e in zip(got, expected, strict=True):
-        by_gap.setdefault(round(e, 6), []).append(g)
-    for e, gs in by_gap.items():
-        assert sum(gs) / len(gs) == pytest.approx(e, abs=0.004), (e, gs)
-    schedule = [(t - times[0]) * 1e-9 / rate for t in times]
-    offsets = [a - arrivals[0][0] for a, _ in arrivals]
-    assert max(abs(o - s) for o, s in zip(offsets, schedule, strict=True)) < 0.08
-    assert offsets[-1] == pytest.approx(schedule[-1], rel=0.03)
+
+
+class FakeTime:
+    """A clock for the player: a wait advances it by the time waited, a reading by 10 us (the
+    cost of the player's final spin to a deadline)."""
+
+    def __init__(self):
+        self.now_ns = 1_000_000_000
+
+    def perf_counter_ns(self):
+        self.now_ns += 10_000
+        return self.now_ns
+
+    def wait(self, seconds):
+        self.now_ns += int(round(seconds * 1e9))
+        return False
+
+    def is_set(self):
+        return False
+
+
+class RecordingPublisher:
+    def __init__(self, clock):
+        self.clock, self.at = clock, []
+
+    def publish(self, data):
+        self.at.append(self.clock.now_ns)
+
+
+@pytest.mark.parametrize('rate', [0.5, 1.0, 2.0])
+def test_replay_schedule_follows_the_log_times_at_the_rate(ros_env, tmp_path, monkeypatch,
+                                                          rate):
+    """Each message is published at its log time from the start, divided by the rate, measured
+    on the player's clock (a fake one: the schedule, not the machine's load, is under test)."""
+    import pendulum_bag.player_node as player_node
+    times = _synthetic_bag(tmp_path / 'play.mcap', GAPS_MS)
+    clock = FakeTime()
+    monkeypatch.setattr(player_node, 'time', clock)
+    player = Player(ros_env.node('player'), tmp_path / 'play.mcap', rate=rate)
+    publisher = RecordingPublisher(clock)
+    player.publishers = {'/joint_states': publisher}
+    player._stop = clock
+    player._play_once()
+    start = publisher.at[0]
+    offsets = [t - start for t in publisher.at]
+    expected = [(t - times[0]) / rate for t in times]
+    # A wait ends _SPIN_NS before the deadline and the player spins the rest: no publication is
+    # early, none later than a spin step (plus the readings around it) after its deadline.
+    assert len(offsets) == len(expected)
+    assert all(-10_000 <= o - e <= 30_000 for o, e in zip(offsets, expected, strict=True))
 
 
 def test_start_offset_clock_and_loop(ros_env, tmp_path):

@@ -62,30 +62,30 @@ def run_transfer(env, path, target, hold=5.0, timeout=900.0):
 
 
 @pytest.mark.slow
-def test_path_11_down_down_to_up_down(ros_env_mt):
-    result, feedback, machine = run_transfer(ros_env_mt, 'DD-UD', 'UD')
+def test_path_11_down_down_to_up_down(ros_env):
+    result, feedback, machine = run_transfer(ros_env, 'DD-UD', 'UD')
     assert result.path_taken == '11'
     assert {'swing_up', 'stabilize_UD'} <= {fb.phase for fb in feedback}
     assert 'UD' in {fb.equilibrium for fb in feedback}
 
 
 @pytest.mark.slow
-def test_path_9_up_down_to_up_up(ros_env_mt):
-    result, feedback, _ = run_transfer(ros_env_mt, 'UD-UU', 'UU')
+def test_path_9_up_down_to_up_up(ros_env):
+    result, feedback, _ = run_transfer(ros_env, 'UD-UU', 'UU')
     assert result.path_taken == '9'
     assert {'pump_link2', 'stabilize_UU'} <= {fb.phase for fb in feedback}
 
 
 @pytest.mark.slow
-def test_up_up_to_up_down_robust(ros_env_mt):
-    result, feedback, _ = run_transfer(ros_env_mt, 'UU-UD', 'UD')
+def test_up_up_to_up_down_robust(ros_env):
+    result, feedback, _ = run_transfer(ros_env, 'UU-UD', 'UD')
     assert result.path_taken == 'UU-UD'
     assert {'drain_link2', 'stabilize_UD'} <= {fb.phase for fb in feedback}
 
 
 @pytest.mark.slow
-def test_path_15_up_up_to_limit_cycle(ros_env_mt):
-    result, feedback, machine = run_transfer(ros_env_mt, 'UU-LC', 'LC')
+def test_path_15_up_up_to_limit_cycle(ros_env):
+    result, feedback, machine = run_transfer(ros_env, 'UU-LC', 'LC')
     assert result.path_taken == '15'
     assert 'limit_cycle' in {fb.phase for fb in feedback}
     assert machine.phase == 'limit_cycle'

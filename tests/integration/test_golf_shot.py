@@ -23,9 +23,9 @@ def state_key(msg):
 
 
 @pytest.mark.slow
-def test_lockstep_golf_shot_recorded(ros_env_mt, tmp_path):
+def test_lockstep_golf_shot_recorded(ros_env, tmp_path):
     """A full shot: impact at the ball, at the target speed; every message recorded."""
-    env = ros_env_mt
+    env = ros_env
     bag = tmp_path / 'golf.mcap'
     recorder = Recorder(env.node('recorder'), bag, discovery_period_s=0.2)
     plant = PlantNode(context=env.context, parameter_overrides=[
@@ -41,8 +41,11 @@ def test_lockstep_golf_shot_recorded(ros_env_mt, tmp_path):
     env.spin_in_background()
     plant.trigger_activate()
     assert client.wait_for_server(timeout_sec=30.0)
-    wait_for(lambda: {'/joint_states', '/golf/impact', '/controller/status'}
-             <= set(recorder.subscribed), 30.0, 'the recorder')
+    # The recorder has the plant's first state, which the plant re-offers until the swing
+    # starts: it is connected, and every state from then on reaches it.
+    wait_for(lambda: recorder.counts()['written_by_topic'].get('/joint_states', 0) > 0
+             and {'/golf/impact', '/controller/status'} <= set(recorder.subscribed), 30.0,
+             'the recorder')
 
     feedback = []
     send = client.send_goal_async(GolfSwing.Goal(target_speed=35.0, ball_position=0.0),
@@ -72,6 +75,7 @@ def test_lockstep_golf_shot_recorded(ros_env_mt, tmp_path):
     plant.trigger_deactivate()
     counts = recorder.close()
     assert counts['received'] == counts['written']
+    assert counts['lost_total'] == 0, counts['lost']
     recorded = {'/joint_states': [], '/golf/impact': []}
     for msg, value in BagReader(bag).decoded(topics=list(recorded)):
         recorded[msg.topic].append(value)
@@ -86,11 +90,11 @@ def test_lockstep_golf_shot_recorded(ros_env_mt, tmp_path):
     assert list(recorded['/golf/impact'][0].pre_state) == list(impacts[0].pre_state)
 
 
-def test_a_plant_fault_ends_the_swing_at_once(ros_env_mt):
+def test_a_plant_fault_ends_the_swing_at_once(ros_env):
     """An e-stop mid-swing: the controller stops commanding and reports the fault as the
     swing's result, instead of swinging on at a plant that applies nothing until a phase
     times out."""
-    env = ros_env_mt
+    env = ros_env
     plant = PlantNode(context=env.context, parameter_overrides=[
         Parameter('clock_mode', value='lockstep'), Parameter('status_rate', value=50.0)])
     env.add(plant)

@@ -5,6 +5,14 @@ too. Each subscription takes the QoS the publishers offer (reliable only if all 
 transient-local only if all are) and the offers are stored in the channel metadata, as rosbag2
 does. ``/recorder/status`` carries the counters as JSON (std_msgs/String).
 
+Nothing is lost silently. The subscriptions keep all (``queue_depth`` 0, the default): a message
+the middleware delivered is never overwritten before it is written, and a reliable publisher
+whose history is full waits for the recorder (a keep-all publisher, like a lockstep plant's, is
+held back; a keep-last one drops its oldest). What never reaches the recorder is counted per
+topic from the middleware's ``message_lost`` events: in ``/recorder/status``, in every file
+(metadata ``pendulum_bag.lost_messages``, shown by ``bag info``) and on exit, where a recording
+that lost anything prints a warning and exits with status 3.
+
 Run: ``install/pendulum_bag/lib/pendulum_bag/recorder --ros-args -p output:=run.mcap``.
 SIGINT and SIGTERM close the file cleanly; a SIGKILL leaves at most ~``flush_interval_s`` of
 data unflushed and a file that ``bag salvage`` repairs.
@@ -17,6 +25,7 @@ import sys
 
 from rcl_interfaces.msg import ParameterDescriptor
 import rclpy
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from std_msgs.msg import String
@@ -67,7 +76,7 @@ class Recorder:
     flush_interval_s : float
         Longest time data waits in memory before reaching the file.
     queue_depth : int
-        History depth of each subscription.
+        History depth of each subscription; ``0`` (default) keeps all (see the module notes).
     include_hidden : bool
         Record hidden topics (a token starting with ``_``, e.g. action internals).
     status_period_s : float
@@ -82,9 +91,11 @@ class Recorder:
         Topic -> type of the subscriptions made.
     """
 
+    LOST_EXIT_CODE = 3
+
     def __init__(self, node, output, topics=None, topic_regex='', exclude_regex='',
                  compression='zstd', split_size_bytes=0, split_duration_s=0.0,
-                 discovery_period_s=1.0, flush_interval_s=1.0, queue_depth=1000,
+                 discovery_period_s=1.0, flush_interval_s=1.0, queue_depth=0,
                  include_hidden=False, status_period_s=1.0, chunk_size=768 * 1024):
         if compression not in COMPRESSIONS:
             raise ValueError(f'compression must be one of {COMPRESSIONS}')
@@ -92,8 +103,8 @@ class Recorder:
             raise ValueError('discovery_period_s must be > 0')
         if split_size_bytes < 0 or split_duration_s < 0:
             raise ValueError('split sizes must be >= 0')
-        if queue_depth < 1:
-            raise ValueError('queue_depth must be >= 1')
+        if queue_depth < 0:
+            raise ValueError('queue_depth must be >= 0 (0: keep all)')
         self._node = node
         self._topics = {self._qualify(t) for t in (topics or []) if t}
         self._include = re.compile(topic_regex) if topic_regex else None
@@ -102,6 +113,7 @@ class Recorder:
         self._queue_depth = int(queue_depth)
         self._warned = set()
         self._subscriptions = {}
+        self._callbacks = {}
         self.subscribed = {}
         self.writer = BagWriter(
             output, compression=compression, chunk_size=chunk_size,
@@ -171,8 +183,10 @@ class Recorder:
                 self._warn_once(topic, f'not recording {topic}: {exc}')
                 continue
             qos = profile_to_rclpy(qos_mod.merge_offered(offered, depth=self._queue_depth))
+            events = SubscriptionEventCallbacks(message_lost=self._make_lost_callback(topic))
+            self._callbacks[topic] = self._make_callback(topic)
             self._subscriptions[topic] = self._node.create_subscription(
-                msg_class, topic, self._make_callback(topic), qos, raw=True)
+                msg_class, topic, self._callbacks[topic], qos, raw=True, event_callbacks=events)
             self.subscribed[topic] = type_name
             self._node.get_logger().info(f'recording {topic} [{type_name}]')
 
@@ -194,10 +208,43 @@ class Recorder:
 
         return callback
 
+    def _make_lost_callback(self, topic):
+        def callback(event):
+            if event.total_count_change > 0:
+                self.writer.note_lost(topic, event.total_count_change)
+                self._node.get_logger().warning(
+                    f'{topic}: {event.total_count_change} message(s) lost before reaching the '
+                    f'recorder ({event.total_count} in all)', throttle_duration_sec=1.0)
+
+        return callback
+
+    def _drain(self):
+        """Write what the middleware delivered that no callback has taken yet.
+
+        Without this, closing drops the messages still waiting in the subscriptions (the last
+        states of a plant stopped just before the recorder). An executor may still be taking
+        from the same subscriptions on another thread; the writer serialises both.
+        """
+        for topic, sub in self._subscriptions.items():
+            while True:
+                try:
+                    with sub.handle:
+                        taken = sub.handle.take_message(sub.msg_type, sub.raw)
+                except Exception:  # noqa: BLE001 - a context already shut down: nothing to take
+                    break
+                if taken is None:
+                    break
+                self._callbacks[topic](*taken)
+
     def counts(self):
-        """Counters of the writer plus the subscribed topics."""
+        """Counters of the writer (``lost`` per topic among them), the subscribed topics, and
+        ``matched``: the publishers each subscription is connected to (a publisher counts
+        from then on: what it sent before is not the recorder's to lose)."""
         counts = self.writer.counts()
+        counts['lost_total'] = sum(counts['lost'].values())
         counts['topics'] = sorted(self.subscribed)
+        counts['matched'] = {topic: sub.get_publisher_count()
+                             for topic, sub in sorted(self._subscriptions.items())}
         return counts
 
     def publish_status(self):
@@ -217,6 +264,7 @@ class Recorder:
             self._closed = True
             for timer in self._timers:
                 self._node.destroy_timer(timer)
+            self._drain()
             for sub in self._subscriptions.values():
                 self._node.destroy_subscription(sub)
             self._subscriptions.clear()
@@ -257,7 +305,8 @@ class RecorderNode(Node):
         p('discovery_period_s', 1.0, _descriptor('graph discovery period', read_only=True))
         p('flush_interval_s', 1.0, _descriptor('longest time data stays unflushed',
                                                read_only=True))
-        p('queue_depth', 1000, _descriptor('subscription history depth', read_only=True))
+        p('queue_depth', 0, _descriptor('subscription history depth; 0 = keep all (lossless)',
+                                        read_only=True))
         p('include_hidden', False, _descriptor('record hidden topics', read_only=True))
         get = self.get_parameter
         output = get('output').value or datetime.now().strftime(
@@ -271,8 +320,8 @@ class RecorderNode(Node):
                 raise ValueError(f'parameter {name} must be >= 0')
         if get('discovery_period_s').value <= 0:
             raise ValueError('parameter discovery_period_s must be > 0')
-        if get('queue_depth').value < 1:
-            raise ValueError('parameter queue_depth must be >= 1')
+        if get('queue_depth').value < 0:
+            raise ValueError('parameter queue_depth must be >= 0 (0: keep all)')
         for name in ('topic_regex', 'exclude_regex'):
             try:
                 re.compile(get(name).value)
@@ -313,8 +362,13 @@ def main(args=None):
         if node is not None:
             counts = node.recorder.close()
             print(f'recorder: received {counts["received"]}, written {counts["written"]}, '
-                  f'rejected {counts["rejected"]} -> {", ".join(counts["files"])}',
-                  flush=True)
+                  f'rejected {counts["rejected"]}, lost {counts["lost_total"]} -> '
+                  f'{", ".join(counts["files"])}', flush=True)
+            if counts['lost_total']:
+                lost = ', '.join(f'{t} {n}' for t, n in counts['lost'].items() if n)
+                print(f'recorder: warning: the recording is incomplete: lost {lost}',
+                      file=sys.stderr, flush=True)
+                code = code or Recorder.LOST_EXIT_CODE
             node.destroy_node()
         executor.shutdown()
         if rclpy.ok():

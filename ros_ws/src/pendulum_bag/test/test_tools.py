@@ -11,6 +11,7 @@ from pendulum_bag.core.info import bag_info
 from pendulum_bag.core.paths import confined_path, topic_file_name
 from pendulum_bag.core.plot import plot_joint_states
 from pendulum_bag.core.schema import schema_text
+from pendulum_bag.core.writer import BagWriter
 import pytest
 
 
@@ -29,6 +30,34 @@ def test_info_counts_rates_duration(bag):
     t = info.topics['/joint_states']
     assert (t.type_name, t.count) == ('sensor_msgs/msg/JointState', 201)
     assert t.rate_hz == pytest.approx(200.0)
+    assert t.lost == 0 and info.lost == 0
+
+
+def test_info_shows_losses_and_unknown_counts(tmp_path, capsys):
+    counted = tmp_path / 'counted.mcap'
+    writer = BagWriter(counted)
+    writer.add_topic('/joint_states', 'sensor_msgs/msg/JointState')
+    writer.write('/joint_states', joint_state_encoder()(joint_state(0)), T0)
+    writer.note_lost('/joint_states', 4)
+    writer.close()
+    assert bag_info(counted).topics['/joint_states'].lost == 4
+    assert main(['info', str(counted)]) == 0
+    out = capsys.readouterr().out
+    assert 'Lost:              4' in out and 'lost: 4' in out
+    # A file from another tool (no loss record): not counted, which is not zero.
+    other = tmp_path / 'other.mcap'
+    with open(other, 'wb') as f:
+        w = Writer(f)
+        w.start(profile='ros2')
+        schema = w.register_schema('std_msgs/msg/String', 'ros2msg', b'string data')
+        channel = w.register_channel('/chatter', 'cdr', schema)
+        w.add_message(channel, log_time=T0, data=b'\x00\x01\x00\x00\x01\x00\x00\x00\x00',
+                      publish_time=T0)
+        w.finish()
+    info = bag_info(other)
+    assert info.topics['/chatter'].lost is None and info.lost is None
+    assert main(['info', str(other)]) == 0
+    assert 'lost: ?' in capsys.readouterr().out
 
 
 def test_export_writes_flattened_rows(bag, tmp_path):

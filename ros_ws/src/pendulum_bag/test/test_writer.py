@@ -3,7 +3,7 @@
 from bagutil import JOINT_STATE, T0, joint_state, joint_state_encoder, write_joint_states
 from mcap.reader import make_reader
 from pendulum_bag.core.qos import INFINITE_NS, merge_offered, profiles_from_yaml, profiles_to_yaml
-from pendulum_bag.core.writer import BagWriter
+from pendulum_bag.core.writer import LOSS_METADATA, BagWriter
 import pytest
 import yaml
 
@@ -133,3 +133,39 @@ def test_subscription_qos_is_compatible_with_all_offers(offers, reliability, dur
     merged = merge_offered(offers, depth=100)
     assert (merged['reliability'], merged['durability'], merged['depth']) == (
         reliability, durability, 100)
+
+
+def test_depth_zero_asks_for_keep_all():
+    merged = merge_offered([{'history': 'keep_last', 'depth': 1000}], depth=0)
+    assert merged['history'] == 'keep_all'
+    with pytest.raises(ValueError, match='depth'):
+        merge_offered([], depth=-1)
+
+
+def test_losses_are_counted_per_topic_and_stored_in_every_split_file(tmp_path):
+    encode = joint_state_encoder()
+    writer = BagWriter(tmp_path / 'run.mcap', split_duration=0.5)
+    writer.add_topic('/js', JOINT_STATE)
+    writer.add_topic('/quiet', JOINT_STATE)
+    for i in range(100):
+        writer.write('/js', encode(joint_state(i)), T0 + i * 10_000_000)
+        if i in (10, 70):
+            writer.note_lost('/js', 3)
+    writer.close()
+    assert writer.counts()['lost'] == {'/js': 6, '/quiet': 0}
+    per_file = []
+    for path in writer.paths:
+        with open(path, 'rb') as f:
+            (record,) = [m for m in make_reader(f).iter_metadata()
+                         if m.name == LOSS_METADATA]
+        per_file.append({k: int(v) for k, v in record.metadata.items()})
+    assert per_file == [{'/js': 3, '/quiet': 0}, {'/js': 3, '/quiet': 0}]
+
+
+@pytest.mark.parametrize('topic, count', [('/unknown', 1), ('/js', -1)])
+def test_note_lost_misuse_raises_value_error(tmp_path, topic, count):
+    writer = BagWriter(tmp_path / 'x.mcap')
+    writer.add_topic('/js', JOINT_STATE)
+    with pytest.raises(ValueError):
+        writer.note_lost(topic, count)
+    writer.close()

@@ -14,6 +14,7 @@ uint64 commands_applied
 uint64 commands_rejected     # non-finite, wrong length, or from the wrong time
 uint64 commands_dropped      # dropped on purpose by the imperfection model
 uint64 watchdog_trips
+uint64 held_back            # lockstep: states that waited for a slow subscriber to acknowledge (none lost)
 float64 period_mean_s        # measured tick period statistics since activation [s]
 float64 period_p99_s
 float64 period_max_s

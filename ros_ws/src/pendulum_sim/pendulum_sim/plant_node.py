@@ -36,6 +36,8 @@ from builtin_interfaces.msg import Time as TimeMsg
 import numpy as np
 from pendulum_msgs.msg import GolfImpact, JointCommand, PlantStatus
 from pendulum_msgs.srv import Reset
+from rclpy.duration import Duration
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -58,21 +60,37 @@ from pendulum_sim.rt_wait import SubscriptionWaiter
 
 # Every state must reach the controller (lockstep waits for its answer), so the
 # state and command streams are reliable; a short keep-last on the subscriptions
-# bounds the latency a slow subscriber can build up. The publishers of the two
-# streams keep a deep history (1.5 s of states at 1.5 ms): a reliable writer drops
-# what a reader has not acknowledged once its history is full, and a recorder
-# briefly starved of CPU must still get every message (keep-last never blocks the
-# writer, so the control path does not wait on it). Impacts are latched for late
-# joiners (the orchestrator, a recorder started late).
+# bounds the latency a slow subscriber can build up.
+#
+# The publishers decide what a slow reliable reader (a recorder starved of CPU) costs.
+# A realtime plant never waits for one: its streams keep the last 1000 (1.5 s of states
+# at 1.5 ms) and a reader further behind loses the oldest (a recorder counts them). A
+# lockstep plant keeps all: a keep-all writer whose history is full (Fast DDS's default
+# resource limit, 5000 samples) refuses the next sample until the slowest reliable reader
+# acknowledges, and the plant waits for that (publish_held_back): no reader loses a state
+# and the plant time simply stops meanwhile. The controller's command and status streams
+# keep the last 10000, more than it publishes while the plant gets 5000 states ahead of a
+# stalled reader, so in lockstep none of them is lost either (and in realtime the controller
+# never waits); so does the plant's status (half an hour at 5 Hz of a plant held back).
+# Impacts are latched for late joiners.
 STATE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                        history=HistoryPolicy.KEEP_LAST, durability=DurabilityPolicy.VOLATILE)
 COMMAND_QOS = STATE_QOS
 STREAM_PUBLISHER_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
                                   history=HistoryPolicy.KEEP_LAST,
                                   durability=DurabilityPolicy.VOLATILE)
+LOCKSTEP_STREAM_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                                 history=HistoryPolicy.KEEP_ALL,
+                                 durability=DurabilityPolicy.VOLATILE)
+COMMAND_PUBLISHER_QOS = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE,
+                                   history=HistoryPolicy.KEEP_LAST,
+                                   durability=DurabilityPolicy.VOLATILE)
+STATUS_PUBLISHER_QOS = COMMAND_PUBLISHER_QOS
 LATCHED_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
-CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+# /clock exists in lockstep only, paced like the states (rclpy's time sources subscribe best
+# effort, which a reliable writer serves too).
+CLOCK_QOS = LOCKSTEP_STREAM_QOS
 
 PARAMETERS = [
     ParameterSpec('model', 'furuta', 'Plant model', choices=tuple(MODEL_MODULES),
@@ -123,6 +141,8 @@ PARAMETERS = [
                   choices=('davies', 'bearman_harvey', 'smits_smith', 'ferguson2022')),
 ]
 RUNTIME = {p.name for p in PARAMETERS if p.runtime}
+# How long one wait for acknowledgements lasts before the held-back publication is retried.
+HOLD_BACK_POLL_NS = 50_000_000
 # Longest stall of the realtime loop that is integrated away [periods]; beyond it the plant
 # time falls behind the wall clock (a stalled machine), which the controller sees as a gap.
 MAX_CATCH_UP = 200
@@ -220,12 +240,13 @@ class PlantNode(LifecycleNode):
         self._watchdog_timeout = self._param('watchdog_timeout')
         self._lockstep_timeout = self._param('lockstep_timeout')
         self._reset_counters()
-        self._joint_pub = self.create_lifecycle_publisher(JointState, 'joint_states',
-                                                          STREAM_PUBLISHER_QOS)
+        stream_qos = (LOCKSTEP_STREAM_QOS if self._clock_mode == 'lockstep'
+                      else STREAM_PUBLISHER_QOS)
+        self._joint_pub = self.create_lifecycle_publisher(JointState, 'joint_states', stream_qos)
         self._impact_pub = self.create_lifecycle_publisher(GolfImpact, 'golf/impact', LATCHED_QOS)
         self._clock_pub = (self.create_publisher(Clock, '/clock', CLOCK_QOS)
                            if self._clock_mode == 'lockstep' else None)
-        self._status_pub = self.create_publisher(PlantStatus, '~/status', STATE_QOS)
+        self._status_pub = self.create_publisher(PlantStatus, '~/status', STATUS_PUBLISHER_QOS)
         self._cmd_sub = self.create_subscription(JointCommand, 'joint_commands', self._on_command,
                                                  COMMAND_QOS)
         self._reset_srv = self.create_service(Reset, '~/reset', self._on_reset)
@@ -302,7 +323,7 @@ class PlantNode(LifecycleNode):
         self._state_ns = 0            # stamp of the last published state
         self._reset_ns = 0            # stamp of the last state published before ~/reset
         self.counts = dict(received=0, applied=0, rejected=0, dropped=0, watchdog_trips=0,
-                           overruns=0, impacts=0)
+                           overruns=0, impacts=0, held_back=0)
         self.last_reject_reason = ''
         self._stats = PeriodStats()
 
@@ -417,7 +438,40 @@ class PlantNode(LifecycleNode):
         msg.velocity = reading.velocity.tolist()
         msg.effort = reading.effort.tolist()
         self._state_ns = stamp_ns
-        self._joint_pub.publish(msg)
+        if self._clock_mode == 'lockstep':
+            self._publish_held_back(self._joint_pub, msg)
+        else:
+            self._joint_pub.publish(msg)
+
+    def _publish_held_back(self, publisher, msg):
+        """Publish on a keep-all stream (lock held), waiting while a slow reader fills it.
+
+        A full history refuses the sample; the lock is released while the writer waits for
+        the readers' acknowledgements, so commands, services and statuses go on meanwhile.
+        """
+        waited_ns = 0
+        while True:
+            try:
+                publisher.publish(msg)
+                break
+            except _rclpy.RCLError:
+                if not self.context.ok():
+                    raise
+                if not self._running.is_set():
+                    return  # stopping: nobody waits for this state
+            if waited_ns == 0:
+                self.counts['held_back'] += 1
+            start = time.monotonic_ns()
+            self._lock.release()
+            try:
+                publisher.wait_for_all_acked(Duration(nanoseconds=HOLD_BACK_POLL_NS))
+            finally:
+                self._lock.acquire()
+            waited_ns += time.monotonic_ns() - start
+        if waited_ns:
+            self.get_logger().warning(
+                f'{publisher.topic_name}: held back {waited_ns * 1e-9:.3f} s by a subscriber '
+                'that had not acknowledged 5000 messages (lockstep: nothing is lost)')
 
     def _publish_shot(self, shot, stamp_ns):
         imp, flight = shot.impact, shot.flight
@@ -535,7 +589,7 @@ class PlantNode(LifecycleNode):
                     break
                 stamp_ns = self._tick * period
                 clock_msg.clock.sec, clock_msg.clock.nanosec = divmod(stamp_ns, 1_000_000_000)
-                self._clock_pub.publish(clock_msg)
+                self._publish_held_back(self._clock_pub, clock_msg)
                 self._publish_state(stamp_ns)
                 latched = self._fault_flag or self._estop
                 # Before the first command nobody drives the plant: hold the state and
@@ -688,6 +742,7 @@ class PlantNode(LifecycleNode):
             msg.commands_rejected = c['rejected']
             msg.commands_dropped = c['dropped']
             msg.watchdog_trips = c['watchdog_trips']
+            msg.held_back = c['held_back']
             msg.period_mean_s, msg.period_p99_s, msg.period_max_s = self._stats.summary()
             msg.applied_effort = self.hw.applied_effort.tolist()
         self._status_pub.publish(msg)
@@ -696,6 +751,11 @@ class PlantNode(LifecycleNode):
     @property
     def fault(self):
         return self._fault_flag
+
+    @property
+    def ticks(self):
+        """Integration steps taken since configure."""
+        return self._tick
 
     @property
     def state(self):

@@ -4,6 +4,7 @@ from dataclasses import dataclass, field
 from datetime import UTC, datetime
 
 from .reader import BagReader
+from .writer import LOSS_METADATA
 
 
 @dataclass
@@ -19,6 +20,9 @@ class TopicInfo:
     offered_qos_profiles : str
         The channel metadata, verbatim.
     type_hash : str
+    lost : int or None
+        Messages the recorder was told were lost before reaching it; ``None`` if the file does
+        not say (recorded by another tool, or a crashed recording).
     """
 
     topic: str
@@ -28,6 +32,7 @@ class TopicInfo:
     last_ns: int | None = None
     offered_qos_profiles: str = ''
     type_hash: str = ''
+    lost: int | None = None
 
     @property
     def rate_hz(self):
@@ -63,6 +68,12 @@ class BagInfo:
     topics: dict = field(default_factory=dict)
     compression: set = field(default_factory=set)
     chunk_count: int = 0
+
+    @property
+    def lost(self):
+        """Messages lost before the recorder, over every topic (``None`` if not counted)."""
+        counted = [t.lost for t in self.topics.values() if t.lost is not None]
+        return sum(counted) if counted else None
 
     @property
     def duration_s(self):
@@ -101,6 +112,10 @@ def bag_info(path):
                 topic=channel.topic, type_name=schema.name if schema else '',
                 offered_qos_profiles=channel.metadata.get('offered_qos_profiles', ''),
                 type_hash=channel.metadata.get('topic_type_hash', ''))
+        lost = reader.metadata(LOSS_METADATA) or {}
+        for topic, text in lost.items():
+            if topic in info.topics:
+                info.topics[topic].lost = int(text)
     for msg in reader.messages(log_time_order=False):
         t = info.topics.get(msg.topic)
         if t is None:
@@ -142,6 +157,7 @@ def format_info(info):
         f'Start:             {_stamp(info.start_ns)}',
         f'End:               {_stamp(info.end_ns)}',
         f'Messages:          {info.message_count}',
+        f'Lost:              {"? (not counted)" if info.lost is None else info.lost}',
         f'Chunks:            {info.chunk_count} (compression: {compression})',
         'Topic information:',
     ]
@@ -149,5 +165,7 @@ def format_info(info):
     for name in sorted(info.topics):
         t = info.topics[name]
         rate = f'{t.rate_hz:.1f} Hz' if t.rate_hz is not None else '-'
-        lines.append(f'  {name:<{width}}  {t.type_name}  count: {t.count}  rate: {rate}')
+        lost = '?' if t.lost is None else t.lost
+        lines.append(f'  {name:<{width}}  {t.type_name}  count: {t.count}  rate: {rate}  '
+                     f'lost: {lost}')
     return '\n'.join(lines)

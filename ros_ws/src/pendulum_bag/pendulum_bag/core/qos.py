@@ -167,22 +167,28 @@ def merge_offered(profiles, depth=10):
     """A profile compatible with all the given offers, the way rosbag2 adapts its requests.
 
     Reliable only if every offer is reliable, transient-local only if every offer is, so that
-    a best-effort or volatile publisher still matches; keep-last history (``unknown`` is what
-    discovery reports for remote publishers and rclpy refuses it).
+    a best-effort or volatile publisher still matches. The history is chosen here, never taken
+    from the offers (``unknown`` is what discovery reports for remote publishers and rclpy
+    refuses it).
 
     Parameters
     ----------
     profiles : list of dict
         Offered profiles (possibly empty: then the defaults).
     depth : int
-        History depth of the result.
+        History depth of the result; ``0`` asks for keep-all (a reader that never overwrites
+        what it has not taken: a reliable writer then waits for it instead).
 
     Returns
     -------
     dict
     """
+    if int(depth) < 0:
+        raise ValueError(f'depth must be >= 0, got {depth}')
     result = dict(DEFAULT_PROFILE)
     result['depth'] = int(depth)
+    if result['depth'] == 0:
+        result['history'] = 'keep_all'
     offers = [normalize_profile(p) for p in profiles]
     if offers:
         if all(p['reliability'] == 'reliable' for p in offers):

@@ -176,6 +176,26 @@ class BagReader:
         except Exception as exc:
             raise _corrupt(self.path, exc) from None
 
+    def metadata(self, name):
+        """The key-value data of the metadata records called ``name``, merged in file order.
+
+        Returns
+        -------
+        dict of str to str or None
+            ``None`` if the file has no such record (or no summary to find it by).
+        """
+        if self.summary() is None:
+            return None
+        merged = None
+        try:
+            with open(self.path, 'rb') as f:
+                for record in make_reader(f).iter_metadata():
+                    if record.name == name:
+                        merged = {**(merged or {}), **record.metadata}
+        except Exception as exc:
+            raise _corrupt(self.path, exc) from None
+        return merged
+
     def messages(self, topics=None, start_time_ns=None, end_time_ns=None, log_time_order=True):
         """Iterate the recorded messages.
 

@@ -3,7 +3,10 @@
 Built on :class:`mcap.writer.Writer` directly (``mcap_ros2``'s writer drops channel metadata and
 re-encodes messages): profile ``ros2``, one ``ros2msg`` schema per type, one ``cdr`` channel per
 topic with ``offered_qos_profiles`` and ``topic_type_hash`` metadata, raw CDR messages with
-integer-nanosecond log and publish times.
+integer-nanosecond log and publish times. Each file also carries a metadata record
+``LOSS_METADATA``: topic -> messages the middleware reported lost before they reached the
+recorder while that file was open (rosbag2 has no such record; readers that do not know it skip
+it).
 
 Data reaches the OS only when a chunk is finished, so the writer finishes the chunk in progress
 at least every ``flush_interval_s`` (on a write, or on :meth:`BagWriter.poll` from a timer): a
@@ -25,6 +28,7 @@ from .schema import split_type_name
 from .schema import type_hash as lookup_type_hash
 
 LIBRARY = 'pendulum_bag'
+LOSS_METADATA = 'pendulum_bag.lost_messages'
 MAX_TIME_NS = 2**64 - 1  # MCAP stores uint64 times
 _COMPRESSION = {'zstd': CompressionType.ZSTD, 'none': CompressionType.NONE,
                 'lz4': CompressionType.LZ4}
@@ -87,8 +91,13 @@ class BagWriter:
         Messages passed to :meth:`write` (including rejected ones).
     written : int
         Messages accepted into the file.
+    written_by_topic : dict of str to int
+        The same, per topic.
     rejected : int
         Messages refused by validation.
+    lost : dict of str to int
+        Messages of each declared topic that the middleware reported lost before they reached
+        the recorder (:meth:`note_lost`); stored in every file (metadata ``LOSS_METADATA``).
     paths : list of pathlib.Path
         The files written so far.
     """
@@ -127,6 +136,9 @@ class BagWriter:
         self.received = 0
         self.written = 0
         self.rejected = 0
+        self.written_by_topic = {}
+        self.lost = {}
+        self._file_lost = {}  # losses while the current file is open
         self.paths = []
         self._open_next()
 
@@ -153,6 +165,11 @@ class BagWriter:
 
     def _finish_current(self):
         if self._writer is not None:
+            # Every topic gets an entry, zeros included: a file without the record was not
+            # counted, a zero says nothing was lost.
+            self._writer.add_metadata(LOSS_METADATA, {
+                topic: str(self._file_lost.get(topic, 0)) for topic in sorted(self._topics)})
+            self._file_lost = {}
             self._writer.finish()
             self._file.flush()
             os.fsync(self._file.fileno())
@@ -267,9 +284,29 @@ class BagWriter:
             self._writer.add_message(channel_id=channel_id, log_time=log_time_ns,
                                      data=bytes(data), publish_time=publish_time_ns, sequence=0)
             self.written += 1
+            self.written_by_topic[topic] = self.written_by_topic.get(topic, 0) + 1
             if self._file_start_ns is None:
                 self._file_start_ns = log_time_ns
             self._maybe_flush()
+
+    def note_lost(self, topic, count):
+        """Count ``count`` messages of ``topic`` lost before they reached the recorder.
+
+        Parameters
+        ----------
+        topic : str
+            A topic declared with :meth:`add_topic`.
+        count : int
+            Newly lost messages (the middleware's ``total_count_change``).
+        """
+        count = int(count)
+        if count < 0:
+            raise ValueError(f'lost count must be >= 0, got {count}')
+        with self._lock:
+            if topic not in self._topics:
+                raise ValueError(f'unknown topic {topic!r}: call add_topic first')
+            self.lost[topic] = self.lost.get(topic, 0) + count
+            self._file_lost[topic] = self._file_lost.get(topic, 0) + count
 
     def _maybe_split(self, log_time_ns):
         if self._file_start_ns is None:
@@ -316,9 +353,15 @@ class BagWriter:
         return self._closed
 
     def counts(self):
-        """The counters as a dict (``received``, ``written``, ``rejected``, ``files``)."""
-        return {'received': self.received, 'written': self.written,
-                'rejected': self.rejected, 'files': [str(p) for p in self.paths]}
+        """The counters as a dict (``received``, ``written``, ``rejected``, and per declared
+        topic ``written_by_topic`` and ``lost``, ``files``)."""
+        with self._lock:
+            topics = sorted(self._topics)
+            return {'received': self.received, 'written': self.written,
+                    'rejected': self.rejected,
+                    'written_by_topic': {t: self.written_by_topic.get(t, 0) for t in topics},
+                    'lost': {t: self.lost.get(t, 0) for t in topics},
+                    'files': [str(p) for p in self.paths]}
 
     def __enter__(self):
         return self

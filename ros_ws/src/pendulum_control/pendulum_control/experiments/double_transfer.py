@@ -21,7 +21,7 @@ from pendulum_msgs.msg import ControllerStatus, JointCommand
 from pendulum_sim.core import double_furuta
 from pendulum_sim.core.models import make_params
 from pendulum_sim.node_params import ParameterSpec, declare_all, validate_change
-from pendulum_sim.plant_node import STATE_QOS, STREAM_PUBLISHER_QOS
+from pendulum_sim.plant_node import COMMAND_PUBLISHER_QOS, STATE_QOS, STATUS_PUBLISHER_QOS
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.task import Future
 from sensor_msgs.msg import JointState
@@ -65,8 +65,9 @@ class DoubleTransferExperiment:
         self._goal_t0 = 0.0
         self._cmd = JointCommand()
         self._cmd_pub = node.create_publisher(JointCommand, 'joint_commands',
-            STREAM_PUBLISHER_QOS)
-        self._status_pub = node.create_publisher(ControllerStatus, '~/status', STATE_QOS)
+            COMMAND_PUBLISHER_QOS)
+        self._status_pub = node.create_publisher(ControllerStatus, '~/status',
+            STATUS_PUBLISHER_QOS)
         node.create_subscription(JointState, 'joint_states', self._on_state, STATE_QOS)
         self._action = ActionServer(
             node, StateTransfer, 'double/transfer', execute_callback=self._execute,

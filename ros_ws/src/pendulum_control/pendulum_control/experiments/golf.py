@@ -18,7 +18,12 @@ from pendulum_msgs.msg import ControllerStatus, GolfImpact, JointCommand, PlantS
 from pendulum_sim.core import furuta
 from pendulum_sim.core.models import make_params
 from pendulum_sim.node_params import ParameterSpec, declare_all, validate_change
-from pendulum_sim.plant_node import LATCHED_QOS, STATE_QOS, STREAM_PUBLISHER_QOS
+from pendulum_sim.plant_node import (
+    COMMAND_PUBLISHER_QOS,
+    LATCHED_QOS,
+    STATE_QOS,
+    STATUS_PUBLISHER_QOS,
+)
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.task import Future
 from sensor_msgs.msg import JointState
@@ -68,8 +73,9 @@ class GolfExperiment:
         # callback is a coroutine awaiting a Future that the state callback completes,
         # so nothing blocks the 1.5 ms control path.
         self._cmd_pub = self.node.create_publisher(JointCommand, 'joint_commands',
-            STREAM_PUBLISHER_QOS)
-        self._status_pub = self.node.create_publisher(ControllerStatus, '~/status', STATE_QOS)
+            COMMAND_PUBLISHER_QOS)
+        self._status_pub = self.node.create_publisher(ControllerStatus, '~/status',
+            STATUS_PUBLISHER_QOS)
         self.node.create_subscription(JointState, 'joint_states', self._on_state, STATE_QOS)
         self.node.create_subscription(GolfImpact, 'golf/impact', self._on_impact, LATCHED_QOS)
         self.node.create_subscription(PlantStatus, 'plant/status', self._on_plant_status,

@@ -27,7 +27,7 @@ from pendulum_msgs.msg import ControllerStatus, JointCommand
 from pendulum_sim.core import spherical_scara
 from pendulum_sim.core.models import make_params
 from pendulum_sim.node_params import ParameterSpec, declare_all
-from pendulum_sim.plant_node import STATE_QOS, STREAM_PUBLISHER_QOS
+from pendulum_sim.plant_node import COMMAND_PUBLISHER_QOS, STATE_QOS, STATUS_PUBLISHER_QOS
 from rcl_interfaces.msg import SetParametersResult
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
@@ -91,8 +91,9 @@ class SphericalBalanceExperiment:
         self._n_states = 0
         self._cmd = JointCommand()
         self._cmd_pub = node.create_publisher(JointCommand, 'joint_commands',
-            STREAM_PUBLISHER_QOS)
-        self._status_pub = node.create_publisher(ControllerStatus, '~/status', STATE_QOS)
+            COMMAND_PUBLISHER_QOS)
+        self._status_pub = node.create_publisher(ControllerStatus, '~/status',
+            STATUS_PUBLISHER_QOS)
         node.create_subscription(JointState, 'joint_states', self._on_state, STATE_QOS)
         node.create_subscription(PointStamped, '/vision/tip', self._on_tip, 50)
         node.create_service(Trigger, 'spherical/start', self._on_start)
