@@ -96,8 +96,10 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--ticks', type=int, default=3000)
     ap.add_argument('--repeats', type=int, default=3)
-    ap.add_argument('--domain-id', type=int, default=int(os.environ.get('ROS_DOMAIN_ID', 0)))
+    ap.add_argument('--domain-id', type=int,
+                    default=int(os.environ.get('BENCH_ROS_DOMAIN_ID_LOCKSTEP', 174)))
     args = ap.parse_args(argv)
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     walls = {name: [] for name in SETUPS}
     lost = {name: 0 for name in SETUPS}
     with tempfile.TemporaryDirectory() as out_dir:

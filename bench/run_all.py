@@ -1,11 +1,12 @@
-"""Run the five benchmarks of issue 8 and write their figures to one JSON file.
+"""Run the six benchmarks and write their figures to one JSON file.
 
 Usage: python bench/run_all.py [--out docs/benchmarks.json] [--duration 60] [--quick]
 (``make bench`` runs it in the stack's environment; about 3 minutes.)
 
 1. tick and 2. loop latency share one 60 s run of the realtime golf stack (bench/realtime_stack.py);
 3. throughput (bench_throughput.py); 4. recording (bench_recording.py); 5. vision
-(bench_vision.py). Each table shows its baseline, measured in the same run. Every figure
+(bench_vision.py); 6. lossless lockstep recording (bench_lockstep_recording.py). Each table
+shows its baseline, measured in the same run. Every figure
 carries the load average of the machine (a shared 2-core box) when it was taken.
 """
 
@@ -19,6 +20,7 @@ import time
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 
+import bench_lockstep_recording  # noqa: E402
 import bench_recording  # noqa: E402
 import bench_throughput  # noqa: E402
 import bench_vision  # noqa: E402
@@ -47,6 +49,8 @@ def main(argv=None):
     res['recording'] = bench_recording.main(
         ['--seconds', '2' if args.quick else '5'])
     res['vision'] = bench_vision.main(['--frames', '200' if args.quick else '1000'])
+    res['lockstep_recording'] = bench_lockstep_recording.main(
+        ['--ticks', '1000' if args.quick else '3000', '--repeats', '1' if args.quick else '3'])
     res['machine']['loadavg_at_end'] = [round(v, 2) for v in os.getloadavg()]
     res['wall_seconds'] = round(time.time() - t0, 1)
     out = pathlib.Path(args.out)

@@ -578,9 +578,8 @@ class PlantNode(LifecycleNode):
 
     def _lockstep_ticks(self):
         # Commands come through the executor here (unlike the realtime loop): the plant waits
-        # for each answer, and an executor shared with the other subscribers of the state
-        # stream (a recorder, in-process nodes) paces the loop to what they can take, so
-        # nothing is lost (tests/integration/test_golf_shot.py records a lockstep shot).
+        # for each answer anyway. No subscriber of the streams loses a message however far it
+        # falls behind: the keep-all publishers hold the loop back (_publish_held_back).
         period = self._period_ns
         clock_msg = Clock()
         while self._running.is_set():

@@ -136,9 +136,8 @@ class GolfExperiment:
         # docs/benchmarks.md). It returns to the executor when the swing's result is due,
         # after 0.1 s (goals, cancels and parameter changes wait at most that long), or when
         # no state came for 20 ms. Against a lockstep plant (it publishes /clock) every state
-        # goes through the executor: the plant waits for this answer, so the loop would
-        # otherwise outrun the other subscribers of the state stream (a recorder, in-process
-        # nodes) and they would lose messages.
+        # goes through the executor, which also serves this node's other subscriptions in
+        # step with the plant.
         import time
         node = self.node
         now_ns = time.perf_counter_ns()
