@@ -9,12 +9,23 @@ import time
 
 from pendulum_bag.core.reader import BagReader
 from pendulum_bringup.processes import NodeProcess
+from pendulum_msgs.action import GolfSwing
 from pendulum_msgs.msg import JointCommand, PlantStatus
-from pendulum_sim.plant_node import COMMAND_QOS, STATE_QOS
 import pytest
+from rclpy.action import ActionClient
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
 WATCHDOG = 0.25  # [s] generous for a loaded 2-core machine (Python over DDS); default 0.01
+# The watcher spins only inside spin_until and falls behind the 667 Hz streams on a loaded
+# machine: with the nodes' keep-last 10 it lost states, and the first zero-effort state it saw
+# came 0.17 s after the first the plant published. It keeps as much as the publishers (1.5 s).
+WATCH_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+                       history=HistoryPolicy.KEEP_LAST, durability=DurabilityPolicy.VOLATILE)
+
+
+def stamp_s(msg):
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
 
 
 class Processes:
@@ -45,17 +56,20 @@ def procs(tmp_path, ros_env):
 
 
 class Watcher:
+    """The test's view of the streams. Its messages are handled only while the test spins, so
+    every time is a stamp (plant time; the controller's clock for commands), never the moment
+    the watcher got to a message."""
+
     def __init__(self, env):
         self.node = env.node('fault_watcher')
         self.states, self.status, self.commands = [], [], []
-        self.node.create_subscription(JointState, 'joint_states', self._on_state, STATE_QOS)
-        self.node.create_subscription(PlantStatus, 'plant/status', self.status.append, STATE_QOS)
+        self.node.create_subscription(JointState, 'joint_states', self._on_state, WATCH_QOS)
+        self.node.create_subscription(PlantStatus, 'plant/status', self.status.append, WATCH_QOS)
         self.node.create_subscription(JointCommand, 'joint_commands',
-                                      lambda m: self.commands.append(time.time()), COMMAND_QOS)
+                                      lambda m: self.commands.append(stamp_s(m)), WATCH_QOS)
 
     def _on_state(self, msg):
-        self.states.append((msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9,
-                            msg.effort[0], msg.velocity[1]))
+        self.states.append((stamp_s(msg), msg.effort[0], msg.velocity[1]))
 
     def swinging(self):
         return any(abs(v) > 3.0 for _, _, v in self.states[-50:])
@@ -64,14 +78,37 @@ class Watcher:
         return bool(self.status) and pred(self.status[-1])
 
 
+def start_swing(env, watcher, command_readers):
+    """Start the controller's swing (an action goal) once the controller has met every other
+    participant: the plant, the watcher and the ``command_readers`` - 1 other readers of
+    ``/joint_commands``.
+
+    Fast DDS's shared-memory transport checks a peer's port the first time it sends there and,
+    if the peer's listener has been idle, sleeps a third of a second (its port_wait_timeout,
+    healthy_check_timeout_ms / 3) while holding the participant's send lock. A controller that
+    meets a participant mid-swing stops commanding for 0.33 s: the plant's watchdog trips and
+    the controller disarms on the gap in the states. With autostart the swing began at the first
+    state, while the controller could still be meeting the watcher or the recorder (the first
+    contact came up to 2.5 s after it started, 0.3 s into the swing).
+    """
+    node = watcher.node
+    # The watcher and the recorder have the controller's publisher: it has written to both.
+    env.spin_until(lambda: node.count_publishers('/joint_commands') == 1
+                   and node.count_subscribers('/joint_commands') >= command_readers, 60.0,
+                   'the controller discovered by every participant')
+    client = ActionClient(node, GolfSwing, 'golf/swing')
+    env.spin_until(client.server_is_ready, 30.0, 'the golf/swing action server')
+    sent = client.send_goal_async(GolfSwing.Goal())  # the configured shot
+    env.spin_until(sent.done, 30.0, 'the swing goal accepted')
+    assert sent.result().accepted
+    return client
+
+
 def plant_args(*extra):
     return ('-p', 'clock_mode:=realtime', '-p', f'watchdog_timeout:={WATCHDOG}',
             '-p', 'status_rate:=20.0', *extra)
 
 
-# Known flake (1 run in 3 on a loaded machine): a 0.25 s gap in the commands about a second
-# into the swing trips the watchdog before the kill; see the note on issue 9.
-@pytest.mark.flaky(reruns=2)
 @pytest.mark.slow
 def test_killed_controller_leaves_the_plant_safe_and_the_recording_valid(ros_env, procs,
                                                                           tmp_path):
@@ -83,17 +120,29 @@ def test_killed_controller_leaves_the_plant_safe_and_the_recording_valid(ros_env
     # does not fall into the swing.
     ros_env.spin_until(lambda: watcher.node.count_subscribers('/joint_states') >= 2, 60.0,
                        'the recorder on /joint_states')
-    controller = procs.start('controller', 'pendulum_control', 'controller',
-                             '-p', 'autostart:=true')
+    controller = procs.start('controller', 'pendulum_control', 'controller')
+    start_swing(ros_env, watcher, command_readers=3)  # plant, recorder, watcher
     ros_env.spin_until(watcher.swinging, 180.0, 'the swing')
+    # The plant may hear the controller before the watcher does: participants that miss each
+    # other's first announcements meet at the next one, up to 3 s later, and the swing is seen
+    # about 0.8 s after the first command. Killed before the watcher heard a command, the test
+    # had no last command to time the zero effort from.
+    ros_env.spin_until(lambda: watcher.commands, 30.0, "the controller's commands")
     ros_env.spin_until(lambda: watcher.last_status(lambda s: s.watchdog_armed), 30.0,
                        'an armed watchdog')
+    kill_sent = time.time()
     controller.process.send_signal(signal.SIGKILL)
     controller.process.wait(10.0)
     killed_at = time.time()
+    deadline = killed_at + WATCHDOG + 0.1
     ros_env.spin_until(lambda: watcher.last_status(lambda s: s.fault), 30.0, 'the fault')
+    first_fault = next(s for s in watcher.status if s.fault)
+    assert stamp_s(first_fault) > kill_sent, f'a fault before the kill: {first_fault.fault_reason}'
     assert 'watchdog' in watcher.status[-1].fault_reason
     assert list(watcher.status[-1].applied_effort) == [0.0, 0.0]
+    # Every command was sent before the kill, and the watcher takes one message of each
+    # subscription in turn: once it has the states past the deadline it has all the commands.
+    ros_env.spin_until(lambda: watcher.states[-1][0] > deadline, 30.0, 'the states past the kill')
     last_command = max(watcher.commands)
 
     def zero_after_last_command():
@@ -101,9 +150,9 @@ def test_killed_controller_leaves_the_plant_safe_and_the_recording_valid(ros_env
     ros_env.spin_until(zero_after_last_command, 30.0, 'a zero-effort state')
     t_zero = zero_after_last_command()[0]
     # Realtime plant time is ROS time: the effort is zero within the watchdog timeout of the
-    # last command, plus a tick and the scheduling slack of a shared machine.
+    # last command (its stamp), plus a tick and the scheduling slack of a shared machine.
     assert t_zero - last_command < WATCHDOG + 0.1
-    assert t_zero < killed_at + WATCHDOG + 0.1
+    assert t_zero < deadline
     after = [effort for t, effort, _ in watcher.states if t > t_zero]
     assert all(e == 0.0 for e in after)
 
@@ -120,14 +169,22 @@ def test_killed_controller_leaves_the_plant_safe_and_the_recording_valid(ros_env
 def test_controller_stops_commanding_a_restarted_plant(ros_env, procs):
     watcher = Watcher(ros_env)
     plant = procs.start('plant', 'pendulum_sim', 'plant', *plant_args())
-    procs.start('controller', 'pendulum_control', 'controller', '-p', 'autostart:=true')
+    procs.start('controller', 'pendulum_control', 'controller')
+    start_swing(ros_env, watcher, command_readers=2)  # plant, watcher
     ros_env.spin_until(watcher.swinging, 180.0, 'the swing')
     plant.process.send_signal(signal.SIGKILL)
     plant.process.wait(10.0)
-    watcher.status.clear()
+    # Statuses of the old plant may still wait in the watcher's queue (it is served only while
+    # the test spins): they came after a clear() of the list, armed and counting commands. The
+    # new plant's are the ones stamped after its start (its clock is the system clock).
+    started = time.time()
     procs.start('plant2', 'pendulum_sim', 'plant', *plant_args())
-    ros_env.spin_until(lambda: len(watcher.status) >= 20, 60.0, 'a second of the new plant')
+
+    def new_plant():
+        return [s for s in watcher.status if stamp_s(s) > started]
+    ros_env.spin_until(lambda: len(new_plant()) >= 20, 60.0, 'a second of the new plant')
     # The controller saw the break in the state stream and disarmed: it commands nothing.
-    assert all(s.commands_received == 0 and not s.watchdog_armed for s in watcher.status)
-    assert not watcher.status[-1].fault
+    status = new_plant()
+    assert all(s.commands_received == 0 and not s.watchdog_armed for s in status)
+    assert not status[-1].fault
 
