@@ -42,8 +42,11 @@ def test_a_stopped_recorder_holds_a_lockstep_shot_back_and_loses_nothing(ros_env
     def recording(*topics):
         return bool(recorder_status) and set(topics) <= set(recorder_status[-1]['topics'])
 
+    # Not /rosout: its publishers give each message a 10 s lifespan (rcl's rosout QoS), so a
+    # recorder stopped for longer (5000 states take that long on a loaded machine) is told, rightly,
+    # that some expired before it could take them.
     procs = [start('recorder', 'pendulum_bag', 'recorder', '-p', f'output:={bag}',
-                   '-p', 'discovery_period_s:=0.2')]
+                   '-p', 'discovery_period_s:=0.2', '-p', 'exclude_regex:=^/rosout$')]
     try:
         procs.append(start('plant', 'pendulum_sim', 'plant', '-p', 'clock_mode:=lockstep',
                            '-p', 'status_rate:=20.0'))
