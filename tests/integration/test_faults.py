@@ -170,8 +170,12 @@ def test_killed_controller_leaves_the_plant_safe_and_the_recording_valid(ros_env
 
 @pytest.mark.slow
 def test_controller_stops_commanding_a_restarted_plant(ros_env, procs):
+    # Lockstep: the break in the state stream is under test, not the realtime watchdog, and a
+    # lockstep swing survives a stall of the controller (a 0.33 s one of Fast DDS's shared
+    # memory, see start_swing, ended a realtime swing before the restart in 3 of 56 runs).
+    args = ('-p', 'clock_mode:=lockstep', '-p', 'status_rate:=20.0')
     watcher = Watcher(ros_env)
-    plant = procs.start('plant', 'pendulum_sim', 'plant', *plant_args())
+    plant = procs.start('plant', 'pendulum_sim', 'plant', *args)
     procs.start('controller', 'pendulum_control', 'controller')
     start_swing(ros_env, watcher, command_readers=2)  # plant, watcher
     ros_env.spin_until(watcher.swinging, 180.0, 'the swing')
@@ -181,12 +185,13 @@ def test_controller_stops_commanding_a_restarted_plant(ros_env, procs):
     # the test spins): they came after a clear() of the list, armed and counting commands. The
     # new plant's are the ones stamped after its start (its clock is the system clock).
     started = time.time()
-    procs.start('plant2', 'pendulum_sim', 'plant', *plant_args())
+    procs.start('plant2', 'pendulum_sim', 'plant', *args)
 
     def new_plant():
         return [s for s in watcher.status if stamp_s(s) > started]
     ros_env.spin_until(lambda: len(new_plant()) >= 20, 60.0, 'a second of the new plant')
-    # The controller saw the break in the state stream and disarmed: it commands nothing.
+    # The controller saw the break in the state stream (plant time back to 0) and disarmed: it
+    # commands nothing, and the new plant goes on re-offering its first state.
     status = new_plant()
     assert all(s.commands_received == 0 and not s.watchdog_armed for s in status)
     assert not status[-1].fault
