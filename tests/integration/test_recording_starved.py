@@ -54,8 +54,11 @@ def test_a_stopped_recorder_holds_a_lockstep_shot_back_and_loses_nothing(ros_env
                            'the recorder on the plant topics')
         procs.append(start('controller', 'pendulum_control', 'controller',
                            '-p', 'autostart:=true'))
-        ros_env.spin_until(lambda: plant_status and plant_status[-1].ticks > 1000, 120.0,
-                           'the swing under way')
+        # Under way, and recorded: the recorder has the controller's commands too (a recorder
+        # that meets the controller only later never gets the earlier ones: not its loss).
+        ros_env.spin_until(lambda: plant_status and plant_status[-1].ticks > 1000
+                           and recorder_status[-1]['written_by_topic'].get('/joint_commands', 0),
+                           120.0, 'the swing under way and recorded')
         recorder = procs[0].process
         recorder.send_signal(signal.SIGSTOP)
         try:
