@@ -34,7 +34,7 @@ def loadavg():
 def one_rate(rate, seconds, tmp):
     from pendulum_bag.core.info import bag_info
     from pendulum_bringup.processes import NodeProcess
-    from pendulum_sim.core.timing import deadline_sleep
+    from pendulum_common.timing import deadline_sleep
     import rclpy
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState

@@ -4,7 +4,7 @@
 Every run is what a lockstep ROS run of ``config/spherical.yaml`` does, minus the transport,
 with the nodes' own classes: :class:`pendulum_sim.core.hardware.SimulatedPlant` (with the
 seed's :class:`Imperfections`) steps at the file's period; every camera period the tip of the
-*true* pendulum is rendered by the camera node's :class:`FastRenderer` (the file's camera,
+*true* pendulum is rendered by the camera's :class:`FastRenderer` (the file's camera,
 noise included), found by the vision core's :func:`detect_marker`, mapped to the workspace by the
 affine calibration of eq. (4) and handed to the controller core's
 :class:`SphericalBalancer` (designed on the nominal model) once the camera latency has passed
@@ -37,8 +37,8 @@ from pendulum_control.core.spherical_lqg import (
     SphericalLqgConfig,
     pendulum_deviation,
 )
-from pendulum_sim.camera_node import FastRenderer, camera_from_params
 from pendulum_sim.core import spherical_scara as model
+from pendulum_sim.core.camera import FastRenderer, camera_from_params
 from pendulum_sim.core.hardware import SimulatedPlant
 from pendulum_sim.core.models import make_params
 from pendulum_vision.core.calibration import fit_affine

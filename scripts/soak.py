@@ -120,10 +120,10 @@ class Soak:
     """The soak's ROS side: action client, reset client, status subscriptions."""
 
     def __init__(self, context):
+        from pendulum_common.qos import STATE_QOS
         from pendulum_msgs.action import GolfSwing
         from pendulum_msgs.msg import ControllerStatus, PlantStatus
         from pendulum_msgs.srv import Reset
-        from pendulum_sim.plant_node import STATE_QOS
         import rclpy
         from rclpy.action import ActionClient
         from rclpy.executors import SingleThreadedExecutor

@@ -5,9 +5,9 @@ import os
 
 from builtin_interfaces.msg import Time
 import numpy as np
+from pendulum_common.qos import STATE_QOS
 from pendulum_sim.camera_node import CameraNode
 from pendulum_sim.core import spherical_scara as model
-from pendulum_sim.plant_node import STATE_QOS
 from pendulum_vision.core.detection import DetectorConfig, detect_marker
 from pendulum_vision.vision_node import image_to_array
 import pytest

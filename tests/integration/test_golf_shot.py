@@ -5,10 +5,11 @@ import math
 from harness import wait_for
 from pendulum_bag.core.reader import BagReader
 from pendulum_bag.recorder_node import Recorder
+from pendulum_common.qos import LATCHED_QOS, STATE_QOS
 from pendulum_control.controller_node import ControllerNode
 from pendulum_msgs.action import GolfSwing
 from pendulum_msgs.msg import GolfImpact
-from pendulum_sim.plant_node import LATCHED_QOS, STATE_QOS, PlantNode
+from pendulum_sim.plant_node import PlantNode
 import pytest
 from rclpy.action import ActionClient
 from rclpy.lifecycle import TransitionCallbackReturn

@@ -3,9 +3,10 @@
 import math
 
 from builtin_interfaces.msg import Time
+from pendulum_common.qos import COMMAND_QOS, STATE_QOS
 from pendulum_msgs.msg import JointCommand, PlantStatus
 from pendulum_msgs.srv import Reset
-from pendulum_sim.plant_node import COMMAND_QOS, STATE_QOS, PlantNode
+from pendulum_sim.plant_node import PlantNode
 import pytest
 from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.parameter import Parameter

@@ -12,8 +12,8 @@ import time
 from pendulum_bag.core.info import bag_info
 from pendulum_bag.core.reader import BagReader
 from pendulum_bringup.processes import NodeProcess
+from pendulum_common.qos import LATCHED_QOS, STATE_QOS
 from pendulum_msgs.msg import GolfImpact, PlantStatus
-from pendulum_sim.plant_node import LATCHED_QOS, STATE_QOS
 import pytest
 from std_msgs.msg import String
 

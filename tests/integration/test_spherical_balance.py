@@ -11,11 +11,13 @@ import math
 import time
 
 import numpy as np
+from pendulum_common.qos import STATE_QOS
 from pendulum_control.controller_node import ControllerNode
 from pendulum_msgs.srv import Calibrate
-from pendulum_sim.camera_node import CameraNode, FastRenderer
+from pendulum_sim.camera_node import CameraNode
 from pendulum_sim.core import spherical_scara as model
-from pendulum_sim.plant_node import STATE_QOS, PlantNode
+from pendulum_sim.core.camera import FastRenderer
+from pendulum_sim.plant_node import PlantNode
 from pendulum_vision.core.calibration import grid_points
 from pendulum_vision.core.detection import DetectorConfig, detect_marker
 from pendulum_vision.vision_node import VisionNode

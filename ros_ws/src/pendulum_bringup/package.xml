@@ -8,6 +8,12 @@
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>pendulum_common</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>lifecycle_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
   <exec_depend>pendulum_msgs</exec_depend>
   <exec_depend>pendulum_sim</exec_depend>
   <exec_depend>pendulum_control</exec_depend>

@@ -10,9 +10,9 @@ import math
 import pathlib
 import threading
 
+from pendulum_common.qos import STATE_QOS
 from pendulum_msgs.action import StateTransfer
 from pendulum_msgs.msg import ControllerStatus
-from pendulum_sim.plant_node import STATE_QOS
 import rclpy
 from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor

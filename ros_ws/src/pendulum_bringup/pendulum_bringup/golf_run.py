@@ -5,9 +5,9 @@ import math
 import pathlib
 import threading
 
+from pendulum_common.qos import LATCHED_QOS, STATE_QOS
 from pendulum_msgs.action import GolfSwing
 from pendulum_msgs.msg import ControllerStatus, GolfImpact
-from pendulum_sim.plant_node import LATCHED_QOS, STATE_QOS
 import rclpy
 from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor

@@ -25,12 +25,12 @@ from geometry_msgs.msg import PointStamped
 from lifecycle_msgs.msg import Transition
 from lifecycle_msgs.srv import ChangeState
 import numpy as np
+from pendulum_common.qos import STATE_QOS
 from pendulum_msgs.msg import ControllerStatus
 from pendulum_msgs.srv import Calibrate
-from pendulum_sim.camera_node import FastRenderer, camera_from_params
 from pendulum_sim.core import spherical_scara
+from pendulum_sim.core.camera import FastRenderer, camera_from_params
 from pendulum_sim.core.models import make_params
-from pendulum_sim.plant_node import STATE_QOS
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from sensor_msgs.msg import JointState

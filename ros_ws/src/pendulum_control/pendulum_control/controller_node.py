@@ -11,9 +11,9 @@ watchdog zeroes the effort.
 
 import sys
 
-from pendulum_sim.core.timing import promote_other_threads, try_realtime
-from pendulum_sim.node_main import run_node
-from pendulum_sim.node_params import ParameterSpec, declare_all
+from pendulum_common.node_main import run_node
+from pendulum_common.params import ParameterSpec, declare_all
+from pendulum_common.timing import promote_other_threads, try_realtime
 from rclpy.node import Node
 
 from pendulum_control.experiments import EXPERIMENTS, load_experiment

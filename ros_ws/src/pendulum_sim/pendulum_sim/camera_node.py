@@ -19,10 +19,10 @@ instead of a full-frame Gaussian draw; the marker patch is drawn exactly like
 """
 
 from collections import deque
-import math
 
 from builtin_interfaces.msg import Time as TimeMsg
 import numpy as np
+from pendulum_common.params import ParameterSpec, declare_all
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
@@ -30,12 +30,14 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
 from pendulum_sim.core import spherical_scara
-from pendulum_sim.core.camera import PinholeCamera
+from pendulum_sim.core.camera import (
+    CAMERA_DEFAULTS,
+    FastRenderer,
+    camera_from_params,
+)
 from pendulum_sim.core.models import make_params
-from pendulum_sim.node_params import ParameterSpec, declare_all
 
-# The operating point's tip with the default rig: (a1, a2) = (0.35, 0.30) at theta0, 0.5 m rod.
-DEFAULT_POSITION = [0.35, 0.30, 1.5]
+D = CAMERA_DEFAULTS
 
 PARAMETERS = [
     ParameterSpec('rate', 200.0, 'Frame rate [Hz] (plant time)', range=(0.1, 2000.0)),
@@ -43,18 +45,18 @@ PARAMETERS = [
                   range=(0.0, 1.0)),
     ParameterSpec('parameter_set', '', 'spherical_scara parameter set of the rig (tip '
                   "kinematics; '' = default)"),
-    ParameterSpec('width', 640, 'Image width [px]', range=(16, 4096)),
-    ParameterSpec('height', 480, 'Image height [px]', range=(16, 4096)),
-    ParameterSpec('fx', 800.0, 'Focal length x [px]', range=(1.0, 1e5)),
-    ParameterSpec('fy', 800.0, 'Focal length y [px]', range=(1.0, 1e5)),
-    ParameterSpec('cx', -1.0, 'Principal point x [px] (-1: image centre)', range=(-1.0, 1e4)),
-    ParameterSpec('cy', -1.0, 'Principal point y [px] (-1: image centre)', range=(-1.0, 1e4)),
-    ParameterSpec('position', DEFAULT_POSITION, 'Optical centre in the workspace frame [m]',
+    ParameterSpec('width', D['width'], 'Image width [px]', range=(16, 4096)),
+    ParameterSpec('height', D['height'], 'Image height [px]', range=(16, 4096)),
+    ParameterSpec('fx', D['fx'], 'Focal length x [px]', range=(1.0, 1e5)),
+    ParameterSpec('fy', D['fy'], 'Focal length y [px]', range=(1.0, 1e5)),
+    ParameterSpec('cx', D['cx'], 'Principal point x [px] (-1: image centre)', range=(-1.0, 1e4)),
+    ParameterSpec('cy', D['cy'], 'Principal point y [px] (-1: image centre)', range=(-1.0, 1e4)),
+    ParameterSpec('position', D['position'], 'Optical centre in the workspace frame [m]',
                   vector=True),
-    ParameterSpec('tilt', [0.0, 0.0], 'Tilt about the camera x then y axis [rad]', vector=True),
-    ParameterSpec('distortion', [0.0, 0.0, 0.0, 0.0, 0.0], 'plumb_bob k1 k2 p1 p2 k3',
+    ParameterSpec('tilt', D['tilt'], 'Tilt about the camera x then y axis [rad]', vector=True),
+    ParameterSpec('distortion', D['distortion'], 'plumb_bob k1 k2 p1 p2 k3',
                   vector=True),
-    ParameterSpec('noise_sigma', 2.0, 'Sensor noise [grey levels]', range=(0.0, 50.0)),
+    ParameterSpec('noise_sigma', D['noise_sigma'], 'Sensor noise [grey levels]', range=(0.0, 50.0)),
     ParameterSpec('marker_radius', 0.01, 'Tip marker radius [m]', range=(1e-4, 0.2)),
     ParameterSpec('noise_bank', 8, 'Pre-drawn full-frame noise images', range=(1, 64)),
     ParameterSpec('seed', 0, 'Seed of the sensor noise', range=(0, 2**31 - 1)),
@@ -64,62 +66,6 @@ PARAMETERS = [
 # node's sensor-data QoS still matches).
 IMAGE_QOS = QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE,
                        history=HistoryPolicy.KEEP_LAST)
-
-
-class FastRenderer:
-    """Frames of a :class:`PinholeCamera` with a bank of pre-drawn noise (no rclpy)."""
-
-    def __init__(self, camera, rng, noise_sigma, bank=8):
-        self.camera = camera
-        self.rng = rng
-        self.sigma = float(noise_sigma)
-        bg = camera.background()
-        self._bank = []
-        for _ in range(int(bank)):
-            noise = rng.normal(0.0, self.sigma, bg.shape) if self.sigma > 0 else 0.0
-            self._bank.append(np.clip(np.rint(bg + noise), 0, 255).astype(np.uint8))
-        self._bg = bg
-
-    def render(self, xyz, radius):
-        """One uint8 frame with the marker at ``xyz`` [m] (world); out of view: no marker."""
-        cam = self.camera
-        img = self._bank[int(self.rng.integers(len(self._bank)))].copy()
-        pts = np.asarray(xyz, dtype=float).reshape(1, 3)
-        if cam.to_camera(pts)[0, 2] <= 0.0:
-            return img
-        (u, v), = cam.project(pts)
-        r = float(cam.pixel_radius(pts, radius)[0])
-        j0, j1 = max(int(math.floor(u - r - 2)), 0), min(int(math.ceil(u + r + 2)) + 1, cam.width)
-        i0, i1 = max(int(math.floor(v - r - 2)), 0), min(int(math.ceil(v + r + 2)) + 1,
-                                                          cam.height)
-        if j0 >= j1 or i0 >= i1:
-            return img
-        vv, uu = np.mgrid[i0:i1, j0:j1].astype(np.float32)
-        cov = np.clip(r + 0.5 - np.hypot(uu - u, vv - v), 0.0, 1.0)
-        patch = self._bg[i0:i1, j0:j1] * (1.0 - cov) + cam.marker_level * cov
-        if self.sigma > 0:
-            patch = patch + self.rng.normal(0.0, self.sigma, patch.shape)
-        img[i0:i1, j0:j1] = np.clip(np.rint(patch), 0, 255).astype(np.uint8)
-        return img
-
-
-def camera_from_params(values):
-    """The :class:`PinholeCamera` of this node's parameters (a mapping; missing: defaults).
-
-    Used by the node and by the orchestrator (which renders the calibration grid with the
-    camera of the parameter file).
-    """
-    v = {s.name: s.default for s in PARAMETERS}
-    v.update(values)
-    w, h = int(v['width']), int(v['height'])
-    pos, tilt, dist = list(v['position']), list(v['tilt']), list(v['distortion'])
-    if len(pos) != 3 or len(tilt) != 2 or len(dist) != 5:
-        raise ValueError('camera: position needs 3 values, tilt 2, distortion 5')
-    return PinholeCamera(
-        fx=float(v['fx']), fy=float(v['fy']),
-        cx=(w - 1) / 2 if v['cx'] < 0 else float(v['cx']),
-        cy=(h - 1) / 2 if v['cy'] < 0 else float(v['cy']), width=w, height=h, position=pos,
-        tilt=tilt, dist=dist, noise_sigma=float(v['noise_sigma']))
 
 
 def stamp_to_sec(stamp):
@@ -151,7 +97,7 @@ class CameraNode(Node):
         self._info.header.frame_id = 'camera'
         self._img_pub = self.create_publisher(Image, '/camera/image_raw', IMAGE_QOS)
         self._info_pub = self.create_publisher(CameraInfo, '/camera/camera_info', IMAGE_QOS)
-        from pendulum_sim.plant_node import STATE_QOS
+        from pendulum_common.qos import STATE_QOS
         self.create_subscription(JointState, 'joint_states', self._on_state, STATE_QOS)
 
     def _on_state(self, msg):

@@ -16,12 +16,12 @@ import math
 import threading
 
 import numpy as np
+from pendulum_common.params import ParameterSpec, declare_all, validate_change
+from pendulum_common.qos import COMMAND_PUBLISHER_QOS, STATE_QOS, STATUS_PUBLISHER_QOS
 from pendulum_msgs.action import StateTransfer
 from pendulum_msgs.msg import ControllerStatus, JointCommand
 from pendulum_sim.core import double_furuta
 from pendulum_sim.core.models import make_params
-from pendulum_sim.node_params import ParameterSpec, declare_all, validate_change
-from pendulum_sim.plant_node import COMMAND_PUBLISHER_QOS, STATE_QOS, STATUS_PUBLISHER_QOS
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.task import Future
 from sensor_msgs.msg import JointState

@@ -13,17 +13,12 @@ is the plant's business: its watchdog zeroes the effort.
 import math
 import threading
 
+from pendulum_common.params import ParameterSpec, declare_all, validate_change
+from pendulum_common.qos import COMMAND_PUBLISHER_QOS, LATCHED_QOS, STATE_QOS, STATUS_PUBLISHER_QOS
 from pendulum_msgs.action import GolfSwing as GolfSwingAction
 from pendulum_msgs.msg import ControllerStatus, GolfImpact, JointCommand, PlantStatus
 from pendulum_sim.core import furuta
 from pendulum_sim.core.models import make_params
-from pendulum_sim.node_params import ParameterSpec, declare_all, validate_change
-from pendulum_sim.plant_node import (
-    COMMAND_PUBLISHER_QOS,
-    LATCHED_QOS,
-    STATE_QOS,
-    STATUS_PUBLISHER_QOS,
-)
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.task import Future
 from sensor_msgs.msg import JointState
@@ -145,7 +140,7 @@ class GolfExperiment:
         if inline is None or now_ns > inline[1]:
             taker = inline[0] if inline is not None else None
             if taker is None:
-                from pendulum_sim.rt_wait import InlineTaker
+                from pendulum_common.rt_wait import InlineTaker
                 try:
                     taker = InlineTaker(node, (self._on_state, self._on_impact))
                 except LookupError:

@@ -23,11 +23,11 @@ import time
 
 from geometry_msgs.msg import PointStamped
 import numpy as np
+from pendulum_common.params import ParameterSpec, declare_all
+from pendulum_common.qos import COMMAND_PUBLISHER_QOS, STATE_QOS, STATUS_PUBLISHER_QOS
 from pendulum_msgs.msg import ControllerStatus, JointCommand
 from pendulum_sim.core import spherical_scara
 from pendulum_sim.core.models import make_params
-from pendulum_sim.node_params import ParameterSpec, declare_all
-from pendulum_sim.plant_node import COMMAND_PUBLISHER_QOS, STATE_QOS, STATUS_PUBLISHER_QOS
 from rcl_interfaces.msg import SetParametersResult
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger

@@ -15,6 +15,7 @@ Nothing here imports rclpy.
 """
 
 from dataclasses import dataclass, field
+import math
 
 import cv2
 import numpy as np
@@ -242,3 +243,66 @@ class PinholeCamera:
         cov = np.clip(r + 0.5 - d, 0.0, 1.0)
         patch = img[i0:i1, j0:j1]
         img[i0:i1, j0:j1] = patch * (1.0 - cov) + level * cov
+
+
+# The camera node's defaults: 640 x 480 px, f = 800 px, above the operating point's tip
+# ((a1, a2) = (0.35, 0.30) at theta0 with the 0.5 m rod).
+CAMERA_DEFAULTS = dict(width=640, height=480, fx=800.0, fy=800.0, cx=-1.0, cy=-1.0,
+                       position=[0.35, 0.30, 1.5], tilt=[0.0, 0.0],
+                       distortion=[0.0, 0.0, 0.0, 0.0, 0.0], noise_sigma=2.0)
+
+
+class FastRenderer:
+    """Frames of a :class:`PinholeCamera` with a bank of pre-drawn noise (no rclpy)."""
+
+    def __init__(self, camera, rng, noise_sigma, bank=8):
+        self.camera = camera
+        self.rng = rng
+        self.sigma = float(noise_sigma)
+        bg = camera.background()
+        self._bank = []
+        for _ in range(int(bank)):
+            noise = rng.normal(0.0, self.sigma, bg.shape) if self.sigma > 0 else 0.0
+            self._bank.append(np.clip(np.rint(bg + noise), 0, 255).astype(np.uint8))
+        self._bg = bg
+
+    def render(self, xyz, radius):
+        """One uint8 frame with the marker at ``xyz`` [m] (world); out of view: no marker."""
+        cam = self.camera
+        img = self._bank[int(self.rng.integers(len(self._bank)))].copy()
+        pts = np.asarray(xyz, dtype=float).reshape(1, 3)
+        if cam.to_camera(pts)[0, 2] <= 0.0:
+            return img
+        (u, v), = cam.project(pts)
+        r = float(cam.pixel_radius(pts, radius)[0])
+        j0, j1 = max(int(math.floor(u - r - 2)), 0), min(int(math.ceil(u + r + 2)) + 1, cam.width)
+        i0, i1 = max(int(math.floor(v - r - 2)), 0), min(int(math.ceil(v + r + 2)) + 1,
+                                                          cam.height)
+        if j0 >= j1 or i0 >= i1:
+            return img
+        vv, uu = np.mgrid[i0:i1, j0:j1].astype(np.float32)
+        cov = np.clip(r + 0.5 - np.hypot(uu - u, vv - v), 0.0, 1.0)
+        patch = self._bg[i0:i1, j0:j1] * (1.0 - cov) + cam.marker_level * cov
+        if self.sigma > 0:
+            patch = patch + self.rng.normal(0.0, self.sigma, patch.shape)
+        img[i0:i1, j0:j1] = np.clip(np.rint(patch), 0, 255).astype(np.uint8)
+        return img
+
+
+def camera_from_params(values):
+    """The :class:`PinholeCamera` of the camera node's parameters (a mapping; missing: defaults).
+
+    Used by the node and by the orchestrator (which renders the calibration grid with the
+    camera of the parameter file).
+    """
+    v = dict(CAMERA_DEFAULTS)
+    v.update(values)
+    w, h = int(v['width']), int(v['height'])
+    pos, tilt, dist = list(v['position']), list(v['tilt']), list(v['distortion'])
+    if len(pos) != 3 or len(tilt) != 2 or len(dist) != 5:
+        raise ValueError('camera: position needs 3 values, tilt 2, distortion 5')
+    return PinholeCamera(
+        fx=float(v['fx']), fy=float(v['fy']),
+        cx=(w - 1) / 2 if v['cx'] < 0 else float(v['cx']),
+        cy=(h - 1) / 2 if v['cy'] < 0 else float(v['cy']), width=w, height=h, position=pos,
+        tilt=tilt, dist=dist, noise_sigma=float(v['noise_sigma']))
