@@ -22,8 +22,8 @@ import threading
 import time
 
 from pendulum_bag.recorder_node import Recorder
+from pendulum_common.qos import CLOCK_QOS, LOCKSTEP_STREAM_QOS, STREAM_PUBLISHER_QOS
 from pendulum_control.controller_node import ControllerNode
-import pendulum_sim.plant_node as plant_node
 from pendulum_sim.plant_node import PlantNode
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
@@ -31,9 +31,8 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 SETUPS = {
-    'keep_all': dict(stream=plant_node.LOCKSTEP_STREAM_QOS, clock=plant_node.LOCKSTEP_STREAM_QOS,
-                     queue_depth=0),
-    'keep_last': dict(stream=plant_node.STREAM_PUBLISHER_QOS,
+    'keep_all': dict(stream=LOCKSTEP_STREAM_QOS, clock=CLOCK_QOS, queue_depth=0),
+    'keep_last': dict(stream=STREAM_PUBLISHER_QOS,
                       clock=QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT),
                       queue_depth=1000),
 }
@@ -42,11 +41,11 @@ SETUPS = {
 def run_once(setup, ticks, domain_id, out_dir):
     """One swing of ``ticks`` plant ticks; returns (wall seconds, recorder counts)."""
     qos = SETUPS[setup]
-    plant_node.LOCKSTEP_STREAM_QOS, plant_node.CLOCK_QOS = qos['stream'], qos['clock']
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=domain_id)
-    plant = PlantNode(context=context, parameter_overrides=[
-        Parameter('clock_mode', value='lockstep'), Parameter('autostart', value=False)])
+    plant = PlantNode(context=context, state_qos=qos['stream'], clock_qos=qos['clock'],
+                      parameter_overrides=[Parameter('clock_mode', value='lockstep'),
+                                           Parameter('autostart', value=False)])
     plant.trigger_configure()
     controller = ControllerNode(context=context,
                                 parameter_overrides=[Parameter('autostart', value=True)])
@@ -69,7 +68,7 @@ def run_once(setup, ticks, domain_id, out_dir):
     try:
         deadline = time.monotonic() + 30.0
         while recorder.counts()['written_by_topic'].get('/clock', 0) == 0:
-            if not plant._running.is_set():
+            if not plant.active:
                 plant.trigger_activate()
             if time.monotonic() > deadline:
                 raise TimeoutError('the recorder never got the plant')

@@ -7,9 +7,9 @@ a plain rclpy timer at 1.5 ms publishing the same JointState (bench/bench_nodes.
 minimal echo node driven by ``spin_once`` answering it (``echo``), and a separate subscriber
 (``listen``) receiving both state streams and the commands.
 
-The plant writes a trace of its loop when ``PENDULUM_PLANT_TRACE`` names a file (its own
-publication times, and the latency of the command answering each state as its loop thread
-received it). The first ``--warmup`` seconds are discarded.
+The plant runs with the trace of its loop on (bench/traced_plant.py: its own publication times,
+and the latency of the command answering each state as its loop thread received it). The first
+``--warmup`` seconds are discarded.
 """
 
 import json
@@ -94,7 +94,6 @@ def run(duration=60.0, warmup=3.0, domain=None, log=print):
     tmp = pathlib.Path(tempfile.mkdtemp(prefix='bench-rt-'))
     env = dict(os.environ)
     env['ROS_DOMAIN_ID'] = str(domain or env.get('BENCH_ROS_DOMAIN_ID', 171))
-    env['PENDULUM_PLANT_TRACE'] = str(tmp / 'plant_trace.npz')
     os.environ.update(env)  # NodeProcess children inherit it
     common = ['--params-file', str(PARAMS)]
     nodes = [
@@ -105,6 +104,9 @@ def run(duration=60.0, warmup=3.0, domain=None, log=print):
         NodeProcess('recorder', 'pendulum_bag', 'recorder',
                     [*common, '-p', f'output:={tmp / "stack.mcap"}'], tmp),
     ]
+    trace_path = tmp / 'plant_trace.npz'
+    nodes[0].command = [sys.executable, str(ROOT / 'bench/traced_plant.py'), '--trace',
+                        str(trace_path), *nodes[0].command[1:]]
     # The controller is a real-time task of the loop too: SCHED_FIFO just below the plant's
     # (config/golf.yaml: 50), where permitted (chrt; a launch file would do the same).
     if shutil.which('chrt') and subprocess.run(
@@ -157,7 +159,6 @@ def run(duration=60.0, warmup=3.0, domain=None, log=print):
         'baseline_timer': {'published': period_stats(tim['sent_perf_ns'][bm]),
                            'stamps': period_stats(b_stamp), 'received': period_stats(b_recv)},
     }
-    trace_path = tmp / 'plant_trace.npz'
     loop = {'duration_s': duration, 'machine_before': before, 'machine_after': after}
     if trace_path.exists():
         tr = np.load(trace_path)

@@ -127,21 +127,21 @@ def test_a_command_in_flight_at_a_reset_is_not_applied(ros_env):
     future = client.call_async(Reset.Request())
     ros_env.spin_until(future.done, 10.0, 'reset')
     assert future.result().success
-    assert not plant._armed
+    assert not plant.gate.armed
     rejected = plant.counts['rejected']
     driver.send([1.0], old_state.header.stamp)  # the late answer to a pre-reset state
     ros_env.spin_until(lambda: plant.counts['rejected'] > rejected, 10.0, 'the rejection')
-    assert 'before the last reset' in plant.last_reject_reason
-    assert not plant._armed and list(plant.hw.applied_effort) == [0.0, 0.0]
+    assert 'before the last reset' in plant.gate.last_reject_reason
+    assert not plant.gate.armed and list(plant.hw.applied_effort) == [0.0, 0.0]
     # A command answering a state after the reset is applied as usual.
     def stamp_ns(msg):
         return msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
-    ros_env.spin_until(lambda: stamp_ns(driver.states[-1]) > plant._reset_ns, 10.0,
+    ros_env.spin_until(lambda: stamp_ns(driver.states[-1]) > plant.gate.reset_ns, 10.0,
                        'a state after the reset')
     applied = plant.counts['applied']
     driver.send([1.0], driver.states[-1].header.stamp)
     ros_env.spin_until(lambda: plant.counts['applied'] > applied, 10.0, 'the new command')
-    assert plant._armed
+    assert plant.gate.armed
 
 
 def test_the_realtime_loop_owns_the_command_subscription_and_its_events(ros_env):
@@ -149,15 +149,15 @@ def test_the_realtime_loop_owns_the_command_subscription_and_its_events(ros_env)
     command subscription nor its QoS event handlers (an executor woken by every command
     without anything to do cost the loop half its periods); both come back on deactivate."""
     plant = make_plant(ros_env)
-    handlers = list(plant._cmd_sub.event_handlers)
+    handlers = list(plant.command_subscription.event_handlers)
     assert handlers  # rclpy's default QoS event callbacks
     driver = Driver(ros_env, lambda msg: [0.5])
     plant.trigger_activate()
     ros_env.spin_until(lambda: plant.counts['applied'] > 20, 30.0, 'commands applied')
-    assert plant._cmd_sub not in list(plant.subscriptions)
+    assert plant.command_subscription not in list(plant.subscriptions)
     assert not set(handlers) & set(plant.waitables)
     plant.trigger_deactivate()
-    assert plant._cmd_sub in list(plant.subscriptions)
+    assert plant.command_subscription in list(plant.subscriptions)
     assert set(handlers) <= set(plant.waitables)
     assert driver.states
 
@@ -185,7 +185,7 @@ def test_bad_commands_are_rejected_and_never_applied(ros_env, effort, reason):
     for _ in range(5):
         driver.send(effort)
     ros_env.spin_until(lambda: plant.counts['rejected'] >= 5, 10.0, 'rejections')
-    assert reason in plant.last_reject_reason
+    assert reason in plant.gate.last_reject_reason
     assert plant.counts['applied'] == 0
     assert list(plant.hw.applied_effort) == [0.0, 0.0]
     ros_env.spin_until(lambda: driver.status and driver.status[-1].commands_rejected >= 5, 10.0,
@@ -261,7 +261,7 @@ def test_bad_model_parameter_fails_configure(ros_env):
                       parameter_overrides=[Parameter('model_params.m1', value=-0.5)])
     ros_env.add(plant)
     assert plant.trigger_configure() != TransitionCallbackReturn.SUCCESS
-    assert 'm1' in plant._fault_reason
+    assert 'm1' in plant.fault_reason
 
 
 def test_a_second_command_publisher_faults_the_plant(ros_env):
@@ -272,7 +272,7 @@ def test_a_second_command_publisher_faults_the_plant(ros_env):
     intruder = ros_env.node('intruder')
     intruder.create_publisher(JointCommand, 'joint_commands', COMMAND_QOS)
     ros_env.spin_until(lambda: plant.fault, 30.0, 'the fault')
-    assert 'publishers' in plant._fault_reason
+    assert 'publishers' in plant.fault_reason
     applied = plant.counts['applied']
     received = plant.counts['received']
     ros_env.spin_until(lambda: plant.counts['received'] > received + 20, 30.0, 'more commands')
@@ -292,5 +292,5 @@ def test_a_command_flood_applies_only_the_newest_each_tick(ros_env):
     ros_env.spin_until(lambda: plant.counts['received'] >= 10, 60.0, 'the flood')
     ros_env.spin_until(lambda: plant.hw.applied_effort[0] == 2.0, 30.0,
                        'the newest command, saturated')
-    assert plant.counts['applied'] <= plant._tick  # at most one command per tick
+    assert plant.counts['applied'] <= plant.ticks  # at most one command per tick
     assert plant.counts['received'] <= 2000

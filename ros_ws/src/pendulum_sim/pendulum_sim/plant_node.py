@@ -25,7 +25,6 @@ thread (zero-order hold of the newest command); ``lockstep`` publishes
 (deterministic: two runs with one seed give identical trajectories).
 """
 
-import gc
 import math
 import os
 import sys
@@ -36,34 +35,19 @@ from builtin_interfaces.msg import Time as TimeMsg
 import numpy as np
 from pendulum_common.node_main import run_node
 from pendulum_common.params import ParameterSpec, declare_all, validate_change
-from pendulum_common.qos import (
-    CLOCK_QOS,
-    COMMAND_QOS,
-    LATCHED_QOS,
-    LOCKSTEP_STREAM_QOS,
-    STATUS_PUBLISHER_QOS,
-    STREAM_PUBLISHER_QOS,
-)
-from pendulum_common.rt_wait import SubscriptionWaiter
-from pendulum_common.timing import (
-    SPIN_MARGIN_NS,
-    PeriodStats,
-    deadline_sleep,
-    promote_other_threads,
-    try_realtime,
-)
+from pendulum_common.qos import CLOCK_QOS, COMMAND_QOS, LATCHED_QOS, STATUS_PUBLISHER_QOS
 from pendulum_msgs.msg import GolfImpact, JointCommand, PlantStatus
 from pendulum_msgs.srv import Reset
-from rclpy.duration import Duration
-from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
-from rosgraph_msgs.msg import Clock
+from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
-from pendulum_sim.core.ball_station import BallStation
-from pendulum_sim.core.hardware import Imperfections, SimulatedPlant, validate_effort
+from pendulum_sim.core.ball_station import BallStation, ShotEvent
+from pendulum_sim.core.command_gate import CommandGate
+from pendulum_sim.core.hardware import Imperfections, SimulatedPlant
 from pendulum_sim.core.models import MODEL_MODULES, load_model, make_params
+from pendulum_sim.plant_loops import LOOPS
 
 PARAMETERS = [
     ParameterSpec('model', 'furuta', 'Plant model', choices=tuple(MODEL_MODULES),
@@ -114,116 +98,202 @@ PARAMETERS = [
                   choices=('davies', 'bearman_harvey', 'smits_smith', 'ferguson2022')),
 ]
 RUNTIME = {p.name for p in PARAMETERS if p.runtime}
-# How long one wait for acknowledgements lasts before the held-back publication is retried.
-HOLD_BACK_POLL_NS = 50_000_000
-# Longest stall of the realtime loop that is integrated away [periods]; beyond it the plant
-# time falls behind the wall clock (a stalled machine), which the controller sees as a gap.
-MAX_CATCH_UP = 200
 
 
-def stamp_from_ns(ns):
+def stamp_from_ns(ns: int) -> TimeMsg:
+    """A stamp [ns] as a ``builtin_interfaces/Time``."""
     return TimeMsg(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))
 
 
-def stamp_to_ns(stamp):
-    return stamp.sec * 1_000_000_000 + stamp.nanosec
+def build_rig(model, param, model_param_names):
+    """The rig the parameters describe: ``(hw, ball, x0)``.
+
+    Parameters
+    ----------
+    model : module
+        The plant model (:mod:`pendulum_sim.core.models`).
+    param : callable
+        ``param(name)``: the value of a node parameter.
+    model_param_names : list of (str, str)
+        ``(parameter name, model parameter field)`` of every model parameter.
+
+    Raises
+    ------
+    ValueError
+        A parameter the rig refuses (the message says which).
+    """
+    overrides = {field: param(name) for name, field in model_param_names}
+    params = make_params(model, param('parameter_set'), overrides)
+    imp = Imperfections(**{
+        key: param(f'imperfections.{key}') for key in (
+            'encoder_counts', 'position_noise_std', 'velocity_noise_std', 'actuation_delay',
+            'command_drop_probability', 'parameter_mismatch', 'seed')})
+    n = len(model.JOINT_NAMES)
+    x0 = np.asarray(model.default_initial_state(), dtype=float)
+    pos, vel = list(param('initial_position')), list(param('initial_velocity'))
+    with_ball = model.NAME == 'furuta' and param('ball.enabled')
+    if len(pos) == n:
+        x0[:n] = pos
+    elif pos == [0.0] and with_ball:
+        # The hanging head would rest on the ball: start with the base opposite it.
+        x0[0] = math.remainder(param('ball.position') + math.pi, 2 * math.pi)
+    elif pos != [0.0]:
+        raise ValueError(f'initial_position must have {n} entries, got {len(pos)}')
+    if len(vel) == n:
+        x0[n:] = vel
+    elif vel != [0.0]:
+        raise ValueError(f'initial_velocity must have {n} entries, got {len(vel)}')
+    hw = SimulatedPlant(model, params, param('period'), param('max_effort'), imp, x0=x0,
+                        substeps=param('substeps'))
+    ball = None
+    if with_ball:
+        ball = BallStation(hw.params, param('ball.position'), param('ball.window'),
+                           param('ball.loft'), param('ball.flight_model'))
+    return hw, ball, x0
+
+
+def impact_message(shot: ShotEvent, stamp_ns: int) -> GolfImpact:
+    """``golf/impact`` of a shot at plant time ``stamp_ns``."""
+    imp, flight = shot.impact, shot.flight
+    msg = GolfImpact()
+    msg.header.stamp = stamp_from_ns(stamp_ns)
+    msg.header.frame_id = 'world'
+    msg.pre_state = [float(v) for v in imp.pre_state]
+    msg.post_state = [float(v) for v in imp.post_state]
+    msg.head_speed = float(imp.head_speed)
+    msg.ball_speed = float(imp.ball_speed)
+    msg.launch_angle = float(imp.launch_angle)
+    msg.spin = float(imp.spin)
+    msg.carry = float(flight.carry)
+    msg.apex = float(flight.apex)
+    msg.flight_time = float(flight.flight_time)
+    return msg
+
+
+def status_message(gate: CommandGate, counts: dict, periods: tuple, applied_effort: list,
+                   **fields) -> PlantStatus:
+    """``~/status`` from the gate, the counts and the measured ``(mean, p99, max)`` periods.
+
+    ``fields``: the other fields of :class:`PlantStatus` (model, clock mode, ...).
+    """
+    msg = PlantStatus(**fields)
+    msg.fault = gate.fault
+    msg.fault_reason = gate.fault_reason
+    msg.estop = gate.estop
+    msg.watchdog_armed = gate.armed
+    msg.overruns = counts['overruns']
+    msg.commands_received = counts['received']
+    msg.commands_applied = counts['applied']
+    msg.commands_rejected = counts['rejected']
+    msg.commands_dropped = counts['dropped']
+    msg.watchdog_trips = counts['watchdog_trips']
+    msg.held_back = counts['held_back']
+    msg.period_mean_s, msg.period_p99_s, msg.period_max_s = periods
+    msg.applied_effort = applied_effort
+    return msg
 
 
 class PlantNode(LifecycleNode):
-    """Lifecycle node wrapping a :class:`~pendulum_sim.core.hardware.SimulatedPlant`."""
+    """Lifecycle node wrapping a :class:`~pendulum_sim.core.hardware.SimulatedPlant`.
 
-    def __init__(self, node_name='plant', **kwargs):
+    Parameters
+    ----------
+    node_name : str, optional
+    tick_trace : str or os.PathLike, optional
+        The realtime loop writes a per-tick trace there (benchmarks only, see
+        :mod:`pendulum_sim.tick_trace`); ``None``: no trace.
+    state_qos, clock_qos : QoSProfile, optional
+        Publisher QoS of ``joint_states`` and ``/clock`` instead of the stack's
+        (:mod:`pendulum_common.qos`), for benchmarks comparing QoS set-ups.
+    **kwargs
+        Passed to :class:`rclpy.lifecycle.LifecycleNode` (``context``,
+        ``parameter_overrides``, ...).
+
+    Attributes
+    ----------
+    hw : SimulatedPlant or None
+        The rig, while configured.
+    ball : BallStation or None
+        The golf ball (furuta model with ``ball.enabled``), while configured.
+    gate : CommandGate
+        Command checks, watchdog, latched fault and e-stop.
+    lock : threading.Condition
+        Guards ``hw``, ``ball``, ``gate`` and the counts between the loop, the executor and
+        the services; notified when a command is accepted or the loop must stop.
+    """
+
+    def __init__(self, node_name: str = 'plant', *, tick_trace: str | os.PathLike | None = None,
+                 state_qos: QoSProfile | None = None, clock_qos: QoSProfile | None = None,
+                 **kwargs) -> None:
         super().__init__(node_name, **kwargs)
+        self.tick_trace = tick_trace
+        self.clock_qos = clock_qos or CLOCK_QOS
+        self._state_qos = state_qos
         declare_all(self, PARAMETERS)
-        model = load_model(self.get_parameter('model').value)
-        self._model = model
+        self._model = load_model(self._param('model'))
         # Model parameters are parameters of the node too (model_params.<field>), with the
         # chosen set's values as defaults, so a YAML file can override any of them.
-        base = make_params(model, self.get_parameter('parameter_set').value)
+        base = make_params(self._model, self._param('parameter_set'))
         self._model_param_names = []
         for field, value in vars(base).items():
             name = f'model_params.{field}'
             self.declare_parameter(name, value)
             self._model_param_names.append((name, field))
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        self._lock = threading.Condition()
-        self._running = threading.Event()
-        self._thread = None
+        self.lock = threading.Condition()
         self.hw = None
-        self._reset_counters()
+        self.ball = None
+        self.configure_error = ''
+        self._loop = None
+        self._reset_counters(LOOPS[self._param('clock_mode')])
 
     # -- parameters -------------------------------------------------------
     def _on_set_parameters(self, params):
-        configured = self.hw is not None
-        return validate_change(PARAMETERS, params, configured, RUNTIME,
+        return validate_change(PARAMETERS, params, self.hw is not None, RUNTIME,
                                apply=self._apply_runtime)
 
     def _apply_runtime(self, name, value):
         if self.hw is None:
             return
         if name == 'max_effort':
-            self.hw.max_effort = float(value)
+            self.hw.max_effort = self.gate.max_effort = float(value)
         elif name == 'watchdog_timeout':
-            self._watchdog_timeout = float(value)
+            self.gate.watchdog_timeout = float(value)
         elif name == 'lockstep_timeout':
-            self._lockstep_timeout = float(value)
+            self.lockstep_timeout = float(value)
 
     def _param(self, name):
         return self.get_parameter(name).value
 
-    def _build(self):
-        overrides = {field: self._param(name) for name, field in self._model_param_names}
-        params = make_params(self._model, self._param('parameter_set'), overrides)
-        imp = Imperfections(**{
-            key: self._param(f'imperfections.{key}') for key in (
-                'encoder_counts', 'position_noise_std', 'velocity_noise_std', 'actuation_delay',
-                'command_drop_probability', 'parameter_mismatch', 'seed')})
-        n = len(self._model.JOINT_NAMES)
-        x0 = np.asarray(self._model.default_initial_state(), dtype=float)
-        pos, vel = list(self._param('initial_position')), list(self._param('initial_velocity'))
-        if len(pos) == n:
-            x0[:n] = pos
-        elif pos == [0.0] and self._model.NAME == 'furuta' and self._param('ball.enabled'):
-            # The hanging head would rest on the ball: start with the base opposite it.
-            x0[0] = math.remainder(self._param('ball.position') + math.pi, 2 * math.pi)
-        elif pos != [0.0]:
-            raise ValueError(f'initial_position must have {n} entries, got {len(pos)}')
-        if len(vel) == n:
-            x0[n:] = vel
-        elif vel != [0.0]:
-            raise ValueError(f'initial_velocity must have {n} entries, got {len(vel)}')
-        hw = SimulatedPlant(self._model, params, self._param('period'), self._param('max_effort'),
-                            imp, x0=x0, substeps=self._param('substeps'))
-        ball = None
-        if self._model.NAME == 'furuta' and self._param('ball.enabled'):
-            ball = BallStation(hw.params, self._param('ball.position'), self._param('ball.window'),
-                               self._param('ball.loft'), self._param('ball.flight_model'))
-        return hw, ball, x0
+    def _reset_counters(self, loop_cls):
+        self._tick = 0
+        self.gate = CommandGate(len(self._model.ACTUATED), self._param('max_effort'),
+                                self._param('watchdog_timeout'), loop_cls.ANSWER_CURRENT_STATE)
+        self.loop_counts = dict(dropped=0, overruns=0, impacts=0, held_back=0)
 
     # -- lifecycle ----------------------------------------------------------
     def on_configure(self, state):
         try:
-            self.hw, self.ball, self._x0 = self._build()
+            self.hw, self.ball, self._x0 = build_rig(self._model, self._param,
+                                                    self._model_param_names)
         except ValueError as exc:
             self.get_logger().error(f'configure failed: {exc}')
-            self._fault_reason = str(exc)
+            self.configure_error = str(exc)
             return TransitionCallbackReturn.FAILURE
-        self._period_ns = int(round(self._param('period') * 1e9))
         self._clock_mode = self._param('clock_mode')
-        self._watchdog_timeout = self._param('watchdog_timeout')
-        self._lockstep_timeout = self._param('lockstep_timeout')
-        self._reset_counters()
-        stream_qos = (LOCKSTEP_STREAM_QOS if self._clock_mode == 'lockstep'
-                      else STREAM_PUBLISHER_QOS)
-        self._joint_pub = self.create_lifecycle_publisher(JointState, 'joint_states', stream_qos)
+        loop_cls = LOOPS[self._clock_mode]
+        self.period_ns = int(round(self._param('period') * 1e9))
+        self.lockstep_timeout = self._param('lockstep_timeout')
+        self._reset_counters(loop_cls)
+        self.joint_pub = self.create_lifecycle_publisher(
+            JointState, 'joint_states', self._state_qos or loop_cls.STATE_QOS)
         self._impact_pub = self.create_lifecycle_publisher(GolfImpact, 'golf/impact', LATCHED_QOS)
-        self._clock_pub = (self.create_publisher(Clock, '/clock', CLOCK_QOS)
-                           if self._clock_mode == 'lockstep' else None)
+        self._loop = loop_cls(self)
         self._status_pub = self.create_publisher(PlantStatus, '~/status', STATUS_PUBLISHER_QOS)
-        self._cmd_sub = self.create_subscription(JointCommand, 'joint_commands', self._on_command,
-                                                 COMMAND_QOS)
-        self._reset_srv = self.create_service(Reset, '~/reset', self._on_reset)
-        self._estop_srv = self.create_service(Trigger, '~/estop', self._on_estop)
+        self.command_subscription = self.create_subscription(
+            JointCommand, 'joint_commands', self.on_command, COMMAND_QOS)
+        self._services = [self.create_service(Reset, '~/reset', self._on_reset),
+                          self.create_service(Trigger, '~/estop', self._on_estop)]
         self._status_timer = self.create_timer(1.0 / self._param('status_rate'),
                                                self._publish_status)
         self._joint_msg = JointState()
@@ -235,10 +305,7 @@ class PlantNode(LifecycleNode):
 
     def on_activate(self, state):
         ret = super().on_activate(state)
-        self._running.set()
-        target = self._realtime_loop if self._clock_mode == 'realtime' else self._lockstep_loop
-        self._thread = threading.Thread(target=target, name='plant-loop', daemon=True)
-        self._thread.start()
+        self._loop.start()
         self.get_logger().info('active')
         return ret
 
@@ -248,15 +315,15 @@ class PlantNode(LifecycleNode):
 
     def on_cleanup(self, state):
         self._stop_loop()
-        self.destroy_subscription(self._cmd_sub)
-        for srv in (self._reset_srv, self._estop_srv):
+        self.destroy_subscription(self.command_subscription)
+        for srv in self._services:
             self.destroy_service(srv)
         self.destroy_timer(self._status_timer)
-        self.destroy_lifecycle_publisher(self._joint_pub)
+        self.destroy_lifecycle_publisher(self.joint_pub)
         self.destroy_lifecycle_publisher(self._impact_pub)
         self.destroy_publisher(self._status_pub)
-        if self._clock_pub is not None:
-            self.destroy_publisher(self._clock_pub)
+        self._loop.destroy()
+        self._loop = None
         self.hw = None
         return TransitionCallbackReturn.SUCCESS
 
@@ -266,94 +333,57 @@ class PlantNode(LifecycleNode):
 
     def on_error(self, state):
         self._stop_loop()
-        self._fault('lifecycle error')
+        with self.lock:
+            self.latch_fault('lifecycle error')
         return TransitionCallbackReturn.SUCCESS
 
     def _stop_loop(self):
-        self._running.clear()
-        with self._lock:
-            self._lock.notify_all()
-        if self._thread is not None and self._thread is not threading.current_thread():
-            self._thread.join(timeout=5.0)
-        self._thread = None
-        if self.hw is not None:
-            with self._lock:
-                self.hw.stop()
+        if self._loop is not None:
+            self._loop.stop()
+        self.zero_effort()
 
-    def destroy_node(self):
+    def destroy_node(self) -> None:
+        """Stop the loop (the effort zeroed), then destroy the node."""
         self._stop_loop()
         return super().destroy_node()
 
-    # -- commands, services -------------------------------------------------
-    def _reset_counters(self):
-        self._tick = 0
-        self._fault_flag = False
-        self._fault_reason = ''
-        self._estop = False
-        self._armed = False
-        self._pending = None          # lockstep: command answering the current state
-        self._last_cmd_time = 0.0     # steady clock of the last accepted command
-        self._state_ns = 0            # stamp of the last published state
-        self._reset_ns = 0            # stamp of the last state published before ~/reset
-        self.counts = dict(received=0, applied=0, rejected=0, dropped=0, watchdog_trips=0,
-                           overruns=0, impacts=0, held_back=0)
-        self.last_reject_reason = ''
-        self._stats = PeriodStats()
-
-    def _on_command(self, msg):
-        with self._lock:
-            self.counts['received'] += 1
+    # -- commands, faults, services -------------------------------------------
+    def on_command(self, msg: JointCommand) -> None:
+        """Offer a ``joint_commands`` message to the gate (any thread)."""
+        with self.lock:
             if self.hw is None:
                 return
-            try:
-                effort = validate_effort(msg.effort, self.hw.n_inputs)
-            except ValueError as exc:
-                self._reject(str(exc))
-                return
-            answers = stamp_to_ns(msg.state_stamp)
-            if self._clock_mode == 'lockstep' and answers != self._state_ns:
-                self._reject('command answers a stale state')
-                return
-            if answers != 0 and answers <= self._reset_ns:
-                # Computed for a state from before the reset (it was in flight): applying it
-                # would re-arm the watchdog for a controller that may already have stopped.
-                self._reject('command answers a state from before the last reset')
-                return
-            if self._fault_flag or self._estop:
-                return  # latched: nothing is applied until reset
-            self._last_cmd_time = time.monotonic()
-            self._armed = True
-            self._pending = effort
-            self._lock.notify_all()
+            answers = msg.state_stamp.sec * 1_000_000_000 + msg.state_stamp.nanosec
+            verdict = self.gate.offer(msg.effort, answers, time.monotonic())
+            if verdict.accepted:
+                self.lock.notify_all()
+            elif verdict.new_reason:
+                self.get_logger().warning(f'command rejected: {verdict.rejected}')
 
-    def _reject(self, reason):
-        self.counts['rejected'] += 1
-        if reason != self.last_reject_reason:
-            self.get_logger().warning(f'command rejected: {reason}')
-        self.last_reject_reason = reason
+    def latch_fault(self, reason: str) -> None:
+        """Latch a fault (lock held): the effort is zeroed until ``~/reset``."""
+        self.zero_effort(fault=self.gate.latch_fault(reason))
 
-    def _fault(self, reason):
-        if not self._fault_flag:
-            self.get_logger().error(f'fault: {reason}; effort zeroed until ~/reset')
-        self._fault_flag = True
-        self._fault_reason = reason
-        self._pending = None
-        if self.hw is not None:
-            self.hw.stop()
-
-    def _on_estop(self, request, response):
-        with self._lock:
-            self._estop = True
-            self._pending = None
+    def zero_effort(self, fault: bool = False) -> None:
+        """Zero the effort at once; ``fault``: the gate has just latched a fault (log it)."""
+        with self.lock:
+            if fault:
+                self.get_logger().error(
+                    f'fault: {self.gate.fault_reason}; effort zeroed until ~/reset')
             if self.hw is not None:
                 self.hw.stop()
+
+    def _on_estop(self, request, response):
+        with self.lock:
+            self.gate.latch_estop()
+            self.zero_effort()
         self.get_logger().warning('e-stop: effort zeroed, latched until ~/reset')
         response.success = True
         response.message = 'e-stop latched; call ~/reset to clear'
         return response
 
     def _on_reset(self, request, response):
-        with self._lock:
+        with self.lock:
             if self.hw is None:
                 response.success = False
                 response.message = 'plant is not configured'
@@ -369,27 +399,27 @@ class PlantNode(LifecycleNode):
                 return response
             if self.ball is not None:
                 self.ball.reset()
-            self._reset_ns = self._state_ns
-            self._fault_flag = False
-            self._fault_reason = ''
-            self._estop = False
-            self._armed = False
-            self._pending = None
-            self._lock.notify_all()
+            self.gate.reset()
+            self.lock.notify_all()
         self.get_logger().info('reset: faults and e-stop cleared, watchdog disarmed')
         response.success = True
         response.message = 'reset'
         return response
 
-    # -- the loops ------------------------------------------------------------
-    def _step(self):
-        """Advance one period (lock held): apply the command, integrate, sense the ball."""
+    # -- what the loops call (lock held) ------------------------------------
+    def step(self) -> ShotEvent | None:
+        """Advance one period: apply the gated command, integrate, sense the ball.
+
+        Returns
+        -------
+        ShotEvent or None
+            The head met the ball in this period (the state jumped across the impact).
+        """
         hw = self.hw
-        if self._pending is not None and not (self._fault_flag or self._estop):
-            hw.write(self._pending)
-            self.counts['applied'] += 1
-            self.counts['dropped'] = hw.dropped
-        self._pending = None
+        effort = self.gate.take()
+        if effort is not None:
+            hw.write(effort)
+            self.loop_counts['dropped'] = hw.dropped
         x_prev = hw.x.copy()
         t_prev = hw.t
         hw.advance()
@@ -398,355 +428,98 @@ class PlantNode(LifecycleNode):
             shot = self.ball.check(t_prev, x_prev, hw.x, hw.period)
             if shot is not None:
                 hw.set_state(shot.impact.post_state)
-                self.counts['impacts'] += 1
+                self.loop_counts['impacts'] += 1
                 return shot
         return None
 
-    def _publish_state(self, stamp_ns):
+    def state_message(self, stamp_ns: int) -> JointState:
+        """The state to publish stamped ``stamp_ns``, in one reused message (none per tick)."""
         reading = self.hw.read()
         msg = self._joint_msg
-        stamp = msg.header.stamp  # reused: no message allocated per tick
+        stamp = msg.header.stamp
         stamp.sec, stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
         msg.position = reading.position.tolist()
         msg.velocity = reading.velocity.tolist()
         msg.effort = reading.effort.tolist()
-        self._state_ns = stamp_ns
-        if self._clock_mode == 'lockstep':
-            self._publish_held_back(self._joint_pub, msg)
-        else:
-            self._joint_pub.publish(msg)
+        self.gate.state_published(stamp_ns)
+        return msg
 
-    def _publish_held_back(self, publisher, msg):
-        """Publish on a keep-all stream (lock held), waiting while a slow reader fills it.
-
-        A full history refuses the sample; the lock is released while the writer waits for
-        the readers' acknowledgements, so commands, services and statuses go on meanwhile.
-        """
-        waited_ns = 0
-        while True:
-            try:
-                publisher.publish(msg)
-                break
-            except _rclpy.RCLError:
-                if not self.context.ok():
-                    raise
-                if not self._running.is_set():
-                    return  # stopping: nobody waits for this state
-            if waited_ns == 0:
-                self.counts['held_back'] += 1
-            start = time.monotonic_ns()
-            self._lock.release()
-            try:
-                publisher.wait_for_all_acked(Duration(nanoseconds=HOLD_BACK_POLL_NS))
-            finally:
-                self._lock.acquire()
-            waited_ns += time.monotonic_ns() - start
-        if waited_ns:
-            self.get_logger().warning(
-                f'{publisher.topic_name}: held back {waited_ns * 1e-9:.3f} s by a subscriber '
-                'that had not acknowledged 5000 messages (lockstep: nothing is lost)')
-
-    def _publish_shot(self, shot, stamp_ns):
+    def publish_shot(self, shot: ShotEvent, stamp_ns: int) -> None:
+        """Publish ``golf/impact`` and log the shot."""
         imp, flight = shot.impact, shot.flight
-        msg = GolfImpact()
-        msg.header.stamp = stamp_from_ns(stamp_ns)
-        msg.header.frame_id = 'world'
-        msg.pre_state = [float(v) for v in imp.pre_state]
-        msg.post_state = [float(v) for v in imp.post_state]
-        msg.head_speed = float(imp.head_speed)
-        msg.ball_speed = float(imp.ball_speed)
-        msg.launch_angle = float(imp.launch_angle)
-        msg.spin = float(imp.spin)
-        msg.carry = float(flight.carry)
-        msg.apex = float(flight.apex)
-        msg.flight_time = float(flight.flight_time)
-        self._impact_pub.publish(msg)
+        self._impact_pub.publish(impact_message(shot, stamp_ns))
         self.get_logger().info(
             f'impact: head {imp.head_speed:.2f} m/s, ball {imp.ball_speed:.2f} m/s at '
             f'{math.degrees(imp.launch_angle):.1f} deg, carry {flight.carry:.1f} m')
-
-    def _check_watchdog(self, now):
-        if (self._armed and not self._fault_flag
-                and now - self._last_cmd_time > self._watchdog_timeout):
-            self.counts['watchdog_trips'] += 1
-            self._fault(f'watchdog: no command for {now - self._last_cmd_time:.4f} s')
-
-    def _realtime_loop(self):
-        self._guarded(self._realtime_ticks)
-
-    def _lockstep_loop(self):
-        self._guarded(self._lockstep_ticks)
-
-    def _guarded(self, loop):
-        # On SIGINT rclpy shuts the context down under the loop's feet: a failed publish
-        # then ends the loop quietly (the effort is zeroed either way).
-        try:
-            loop()
-        except Exception as exc:  # noqa: BLE001 - the loop thread must not die silently
-            if self.context.ok():
-                self.get_logger().fatal(f'plant loop failed: {exc!r}')
-                raise
-        finally:
-            if self.hw is not None:
-                with self._lock:
-                    self.hw.stop()
-
-    def _realtime_ticks(self):
-        priority = self._param('realtime_priority')
-        granted = try_realtime(priority, self._param('cpu'), self.get_logger())
-        if granted['sched_fifo'] and priority > 1:
-            # The executor and DDS threads of this process just below the loop: otherwise a
-            # preempted one holding the GIL stalls the loop (see promote_other_threads).
-            promote_other_threads(priority - 1, self.get_logger())
-        period = self._period_ns
-        clock = self.get_clock()
-        waiter = self._own_commands()
-        trace = self._trace_open()
-        gc_enabled = self._gc_pause()
-        try:
-            deadline = time.perf_counter_ns() + period
-            # States are stamped on the plant's own time grid (ROS time at activation plus
-            # ticks x period), not with the instant of publication: a preemption between the
-            # step and the stamp would otherwise pair a state with the wrong time. Missed
-            # periods are integrated (below), so the grid stays on the wall clock.
-            epoch_ns = clock.now().nanoseconds - self._tick * period
-            last = None
-            while self._running.is_set():
-                # Commands are taken as they come until shortly before the deadline (a wait
-                # set, no executor), then the loop spins to the deadline.
-                self._await_commands(waiter, deadline - SPIN_MARGIN_NS, trace)
-                deadline_sleep(deadline)
-                now = time.perf_counter_ns()
-                if last is not None:
-                    self._stats.add((now - last) * 1e-9)
-                last = now
-                self._take_commands(waiter, trace)  # the last ones before the step
-                missed = int((now - deadline) // period)
-                with self._lock:
-                    if self.hw is None:
-                        break
-                    self._check_watchdog(time.monotonic())
-                    if missed > 0:
-                        # Fell behind: a real rig's physics does not wait, so the missed
-                        # periods are integrated now (the command held) and the state about to
-                        # be published is the one of this instant; one state, not a burst.
-                        self.counts['overruns'] += missed
-                        deadline += missed * period
-                        for _ in range(min(missed, MAX_CATCH_UP)):
-                            caught = self._step()
-                            if caught is not None:
-                                self._publish_shot(caught, epoch_ns + self._tick * period)
-                    shot = self._step()
-                    stamp_ns = epoch_ns + self._tick * period
-                    self._publish_state(stamp_ns)
-                self._trace_state(trace, stamp_ns)
-                if shot is not None:
-                    self._publish_shot(shot, stamp_ns)
-                self._gc_step()
-                deadline += period
-        finally:
-            self._release_commands()
-            self._gc_resume(gc_enabled)
-            self._trace_save(trace)
-
-    def _lockstep_ticks(self):
-        # Commands come through the executor here (unlike the realtime loop): the plant waits
-        # for each answer anyway. No subscriber of the streams loses a message however far it
-        # falls behind: the keep-all publishers hold the loop back (_publish_held_back).
-        period = self._period_ns
-        clock_msg = Clock()
-        while self._running.is_set():
-            with self._lock:
-                if self.hw is None:
-                    break
-                stamp_ns = self._tick * period
-                clock_msg.clock.sec, clock_msg.clock.nanosec = divmod(stamp_ns, 1_000_000_000)
-                self._publish_held_back(self._clock_pub, clock_msg)
-                self._publish_state(stamp_ns)
-                latched = self._fault_flag or self._estop
-                # Before the first command nobody drives the plant: hold the state and
-                # re-offer it. Faulted or stopped: step on at the real-time pace.
-                wait = (self.hw.period if latched
-                        else self._lockstep_timeout if self._armed else 0.1)
-                answered = self._lock.wait_for(
-                    lambda: self._pending is not None or not self._running.is_set(), wait)
-                if not self._running.is_set():
-                    break
-                if not answered and not latched:
-                    if not self._armed:
-                        continue
-                    self.counts['watchdog_trips'] += 1
-                    self._fault(f'lockstep: no command answering the state within '
-                                f'{self._lockstep_timeout:.3f} s')
-                shot = self._step()
-            if shot is not None:
-                self._publish_shot(shot, self._tick * period)
-
-    # -- the loop's own command path (no executor), garbage collector, trace ----------------
-    def _own_commands(self):
-        """Take ``joint_commands`` on the loop thread from a private wait set.
-
-        rclpy's executor rebuilds its whole wait set in Python for every message (several
-        hundred microseconds here); the loop waits on the command subscription alone and hands
-        each message to :meth:`_on_command` itself. The subscription leaves the node's list
-        (so the executor stops waiting on it) until :meth:`_release_commands`.
-        """
-        subs = self._subscriptions
-        if self._cmd_sub in subs:
-            subs.remove(self._cmd_sub)
-            # Its QoS event handlers too: they share the reader's wake-up in the RMW, so an
-            # executor still waiting on them wakes for every command, finds nothing ready and
-            # rebuilds its wait set again: a hot loop fighting this thread for the GIL (half
-            # the periods missed with a commanding controller, docs/benchmarks.md).
-            self._cmd_events = list(self._cmd_sub.event_handlers)
-            for handler in self._cmd_events:
-                self.remove_waitable(handler)
-            self._wake_executor()
-        return SubscriptionWaiter(self.context, [self._cmd_sub])
-
-    def _release_commands(self):
-        if self._cmd_sub not in self._subscriptions:
-            self._subscriptions.append(self._cmd_sub)
-            for handler in getattr(self, '_cmd_events', ()):
-                self.add_waitable(handler)
-            self._cmd_events = []
-            self._wake_executor()
-
-    def _take_commands(self, waiter, trace):
-        """Hand every waiting command to :meth:`_on_command`; return how many."""
-        n = 0
-        while True:
-            msg = waiter.take()
-            if msg is None:
-                return n
-            n += 1
-            if trace is not None:
-                self._trace_command(trace, msg)
-            self._on_command(msg)
-
-    def _await_commands(self, waiter, until_ns, trace):
-        """Take commands as they arrive until ``until_ns`` (perf_counter_ns)."""
-        while self._running.is_set():
-            remaining = until_ns - time.perf_counter_ns()
-            if remaining <= 0:
-                return
-            if waiter.wait(min(remaining, 50_000_000))[0]:
-                self._take_commands(waiter, trace)
-
-    def _gc_pause(self):
-        """Freeze what exists and pause the collector for the loop; collect young objects
-        at a known place in the cycle instead (:meth:`_gc_step`)."""
-        enabled = gc.isenabled()
-        gc.freeze()  # (no full collection first: it takes ~0.1 s in a big process)
-        gc.disable()
-        self._gc_ticks = 0
-        return enabled
-
-    def _gc_step(self):
-        self._gc_ticks += 1
-        if self._gc_ticks % 1000 == 0:  # right after a publication: the slack of the period
-            gc.collect(1 if self._gc_ticks % 10_000 == 0 else 0)
-
-    def _gc_resume(self, enabled):
-        gc.unfreeze()
-        if enabled:
-            gc.enable()
-
-    def _trace_open(self):
-        """Per-tick trace for the benchmarks when PENDULUM_PLANT_TRACE names a file."""
-        path = os.environ.get('PENDULUM_PLANT_TRACE')
-        if not path:
-            return None
-        n = 1 << 19
-        return {'path': path, 'i': -1, 'stamp_ns': np.zeros(n, np.int64),
-                'pub_perf_ns': np.zeros(n, np.int64), 'cmd_perf_ns': np.zeros(n, np.int64),
-                'in_time': np.zeros(n, bool)}
-
-    def _trace_state(self, trace, stamp_ns):
-        if trace is None or trace['i'] + 1 >= trace['stamp_ns'].size:
-            return
-        i = trace['i'] = trace['i'] + 1
-        trace['pub_perf_ns'][i] = time.perf_counter_ns()
-        trace['stamp_ns'][i] = stamp_ns
-
-    def _trace_command(self, trace, msg):
-        i = trace['i']
-        if i < 0:
-            return
-        stamp = stamp_to_ns(msg.state_stamp)
-        for j, in_time in ((i, True), (i - 1, False)):  # the state just out, or the one before
-            if j >= 0 and trace['stamp_ns'][j] == stamp and not trace['cmd_perf_ns'][j]:
-                trace['cmd_perf_ns'][j] = time.perf_counter_ns()
-                trace['in_time'][j] = in_time
-                return
-
-    def _trace_save(self, trace):
-        if trace is None:
-            return
-        n = trace['i'] + 1
-        np.savez(trace['path'], **{k: v[:n] for k, v in trace.items()
-                                    if isinstance(v, np.ndarray)})
 
     def _publish_status(self):
         if self.hw is None:
             return
         # Two controllers commanding one rig fight each other; no message field tells their
         # commands apart, so the plant refuses to be driven while it sees more than one.
-        publishers = self.count_publishers(self._cmd_sub.topic_name)
-        with self._lock:
-            if publishers > 1 and self._armed and not self._fault_flag:
-                self._fault(f'{publishers} publishers on {self._cmd_sub.topic_name}; '
-                            'one controller at a time')
-            msg = PlantStatus()
+        topic = self.command_subscription.topic_name
+        publishers = self.count_publishers(topic)
+        with self.lock:
+            gate = self.gate
+            if publishers > 1 and gate.armed and not gate.fault:
+                self.latch_fault(f'{publishers} publishers on {topic}; one controller at a time')
+            msg = status_message(gate, self.counts, self._loop.stats.summary(),
+                                 self.hw.applied_effort.tolist(), model=self._model.NAME,
+                                 clock_mode=self._clock_mode, ticks=self._tick,
+                                 lifecycle_state='active' if self.active else 'inactive')
             msg.header.stamp = self.get_clock().now().to_msg()
-            msg.model = self._model.NAME
-            msg.clock_mode = self._clock_mode
-            msg.lifecycle_state = 'active' if self._running.is_set() else 'inactive'
-            msg.fault = self._fault_flag
-            msg.fault_reason = self._fault_reason
-            msg.estop = self._estop
-            msg.watchdog_armed = self._armed
-            msg.ticks = self._tick
-            c = self.counts
-            msg.overruns = c['overruns']
-            msg.commands_received = c['received']
-            msg.commands_applied = c['applied']
-            msg.commands_rejected = c['rejected']
-            msg.commands_dropped = c['dropped']
-            msg.watchdog_trips = c['watchdog_trips']
-            msg.held_back = c['held_back']
-            msg.period_mean_s, msg.period_p99_s, msg.period_max_s = self._stats.summary()
-            msg.applied_effort = self.hw.applied_effort.tolist()
         self._status_pub.publish(msg)
 
     # -- views for tests and tools --------------------------------------------
     @property
-    def fault(self):
-        return self._fault_flag
+    def active(self) -> bool:
+        """The loop runs."""
+        return self._loop is not None and self._loop.running.is_set()
 
     @property
-    def ticks(self):
+    def counts(self) -> dict:
+        """Counts of the commands (the gate's) and of the loop and the rig, in one dict."""
+        return {**self.gate.counts, **self.loop_counts}
+
+    @property
+    def fault(self) -> bool:
+        return self.gate.fault
+
+    @property
+    def fault_reason(self) -> str:
+        """Why the fault is latched, or why the last configure failed."""
+        return self.gate.fault_reason or self.configure_error
+
+    @property
+    def ticks(self) -> int:
         """Integration steps taken since configure."""
         return self._tick
 
     @property
-    def state(self):
+    def state(self) -> np.ndarray | None:
         """True plant state (copy), for tests."""
-        with self._lock:
+        with self.lock:
             return None if self.hw is None else self.hw.x.copy()
 
 
-def _autostart(node):
+def autostart(node: PlantNode) -> None:
+    """Configure and activate ``node`` if its ``autostart`` parameter says so.
+
+    Raises
+    ------
+    ValueError
+        Configure failed (the reason is in the message).
+    """
     if not node.get_parameter('autostart').value:
         return
     if node.trigger_configure() != TransitionCallbackReturn.SUCCESS:
-        raise ValueError(f'cannot configure: {node._fault_reason}')
+        raise ValueError(f'cannot configure: {node.configure_error}')
     node.trigger_activate()
 
 
-def main(args=None):
+def main(args: list[str] | None = None) -> int:
     """Entry point of ``ros2 run pendulum_sim plant``."""
-    return run_node('plant', PlantNode, args, start=_autostart)
+    return run_node('plant', PlantNode, args, start=autostart)
 
 
 if __name__ == '__main__':
