@@ -14,15 +14,18 @@ and publishes the state it reads back.
   answers, and two runs with one seed give identical trajectories.
 
 What a loop uses of the node: ``lock`` (a :class:`threading.Condition` guarding the rig and the
-gate), ``hw``, ``gate``, ``ticks``, ``loop_counts``, ``joint_pub``, ``step()``,
-``state_message()``, ``publish_shot()``, ``zero_effort()`` and, for the realtime loop,
-``command_subscription``, ``on_command()`` and ``tick_trace``.
+gate), ``hw``, ``gate``, ``ticks``, ``loop_counts``, ``joint_pub``, ``impact_pub``, ``step()``,
+``zero_effort()`` and, for the realtime loop, ``command_subscription``, ``on_command()`` and
+``tick_trace``.
 """
 
 import gc
+import math
 import threading
 import time
+from typing import TYPE_CHECKING
 
+from builtin_interfaces.msg import Time as TimeMsg
 from pendulum_common.exclusive import ExclusiveSubscription
 from pendulum_common.qos import LOCKSTEP_STREAM_QOS, STREAM_PUBLISHER_QOS
 from pendulum_common.timing import (
@@ -32,13 +35,19 @@ from pendulum_common.timing import (
     promote_other_threads,
     try_realtime,
 )
+from pendulum_msgs.msg import GolfImpact
 from rclpy.duration import Duration
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.publisher import Publisher
 from rclpy.qos import QoSProfile
 from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
 
+from pendulum_sim.core.ball_station import ShotEvent
 from pendulum_sim.tick_trace import TickTrace
+
+if TYPE_CHECKING:  # the node module imports this one
+    from pendulum_sim.plant_node import PlantNode
 
 # Longest stall of the realtime loop that is integrated away [periods]; beyond it the plant
 # time falls behind the wall clock (a stalled machine), which the controller sees as a gap.
@@ -51,9 +60,32 @@ HOLD_BACK_POLL_NS = 50_000_000
 REOFFER_S = 0.1
 
 
-def stamp_ns_of(stamp) -> int:
+def stamp_ns_of(stamp: TimeMsg) -> int:
     """A ``builtin_interfaces/Time`` in nanoseconds."""
     return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def stamp_from_ns(ns: int) -> TimeMsg:
+    """A stamp [ns] as a ``builtin_interfaces/Time``."""
+    return TimeMsg(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))
+
+
+def impact_message(shot: ShotEvent, stamp_ns: int) -> GolfImpact:
+    """``golf/impact`` of a shot at plant time ``stamp_ns``."""
+    imp, flight = shot.impact, shot.flight
+    msg = GolfImpact()
+    msg.header.stamp = stamp_from_ns(stamp_ns)
+    msg.header.frame_id = 'world'
+    msg.pre_state = [float(v) for v in imp.pre_state]
+    msg.post_state = [float(v) for v in imp.post_state]
+    msg.head_speed = float(imp.head_speed)
+    msg.ball_speed = float(imp.ball_speed)
+    msg.launch_angle = float(imp.launch_angle)
+    msg.spin = float(imp.spin)
+    msg.carry = float(flight.carry)
+    msg.apex = float(flight.apex)
+    msg.flight_time = float(flight.flight_time)
+    return msg
 
 
 class GcPolicy:
@@ -116,12 +148,13 @@ class PlantLoop:
     STATE_QOS: QoSProfile
     ANSWER_CURRENT_STATE = False
 
-    def __init__(self, plant) -> None:
+    def __init__(self, plant: 'PlantNode') -> None:
         self.plant = plant
         self.period_ns = plant.period_ns
         self.stats = PeriodStats()
         self.running = threading.Event()
         self._thread = None
+        self._joint_msg = JointState(name=list(plant.hw.joint_names))
 
     def start(self) -> None:
         """Start the loop's thread."""
@@ -150,6 +183,28 @@ class PlantLoop:
     def tick(self) -> bool:
         """One period: take the commands, step, publish. Return False to end the loop."""
         raise NotImplementedError
+
+    def state_message(self, stamp_ns: int) -> JointState:
+        """The state to publish stamped ``stamp_ns`` (lock held), noted by the gate as the one
+        commands answer; one reused message, none allocated per tick."""
+        plant = self.plant
+        reading = plant.hw.read()
+        msg = self._joint_msg
+        stamp = msg.header.stamp
+        stamp.sec, stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+        msg.position = reading.position.tolist()
+        msg.velocity = reading.velocity.tolist()
+        msg.effort = reading.effort.tolist()
+        plant.gate.state_published(stamp_ns)
+        return msg
+
+    def publish_shot(self, shot: ShotEvent, stamp_ns: int) -> None:
+        """Publish ``golf/impact`` and log the shot."""
+        imp, flight = shot.impact, shot.flight
+        self.plant.impact_pub.publish(impact_message(shot, stamp_ns))
+        self.plant.get_logger().info(
+            f'impact: head {imp.head_speed:.2f} m/s, ball {imp.ball_speed:.2f} m/s at '
+            f'{math.degrees(imp.launch_angle):.1f} deg, carry {flight.carry:.1f} m')
 
     def _run(self):
         plant = self.plant
@@ -184,7 +239,7 @@ class RealtimeLoop(PlantLoop):
 
     STATE_QOS = STREAM_PUBLISHER_QOS
 
-    def __init__(self, plant) -> None:
+    def __init__(self, plant: 'PlantNode') -> None:
         super().__init__(plant)
         self._gc = GcPolicy()
         self._commands = None
@@ -242,14 +297,14 @@ class RealtimeLoop(PlantLoop):
                 for _ in range(min(missed, MAX_CATCH_UP)):
                     caught = plant.step()
                     if caught is not None:
-                        plant.publish_shot(caught, self._epoch_ns + plant.ticks * period)
+                        self.publish_shot(caught, self._epoch_ns + plant.ticks * period)
             shot = plant.step()
             stamp_ns = self._epoch_ns + plant.ticks * period
-            plant.joint_pub.publish(plant.state_message(stamp_ns))
+            plant.joint_pub.publish(self.state_message(stamp_ns))
         if self._trace is not None:
             self._trace.state(stamp_ns)
         if shot is not None:
-            plant.publish_shot(shot, stamp_ns)
+            self.publish_shot(shot, stamp_ns)
         self._gc.tick()
         self._deadline += period
         return True
@@ -295,7 +350,7 @@ class LockstepLoop(PlantLoop):
     STATE_QOS = LOCKSTEP_STREAM_QOS
     ANSWER_CURRENT_STATE = True
 
-    def __init__(self, plant) -> None:
+    def __init__(self, plant: 'PlantNode') -> None:
         super().__init__(plant)
         self._clock_pub = plant.create_publisher(Clock, '/clock', plant.clock_qos)
         self._clock_msg = Clock()
@@ -313,7 +368,7 @@ class LockstepLoop(PlantLoop):
             clock = self._clock_msg.clock
             clock.sec, clock.nanosec = divmod(stamp_ns, 1_000_000_000)
             self._publish_held_back(self._clock_pub, self._clock_msg)
-            self._publish_held_back(plant.joint_pub, plant.state_message(stamp_ns))
+            self._publish_held_back(plant.joint_pub, self.state_message(stamp_ns))
             latched = gate.latched
             wait = (plant.hw.period if latched
                     else plant.lockstep_timeout if gate.armed else REOFFER_S)
@@ -329,7 +384,7 @@ class LockstepLoop(PlantLoop):
                 plant.zero_effort(fault=True)
             shot = plant.step()
         if shot is not None:
-            plant.publish_shot(shot, plant.ticks * self.period_ns)
+            self.publish_shot(shot, plant.ticks * self.period_ns)
         return True
 
     def _publish_held_back(self, publisher: Publisher, msg) -> None:

@@ -31,7 +31,6 @@ import sys
 import threading
 import time
 
-from builtin_interfaces.msg import Time as TimeMsg
 import numpy as np
 from pendulum_common.node_main import run_node
 from pendulum_common.params import ParameterSpec, declare_all, validate_change
@@ -47,7 +46,7 @@ from pendulum_sim.core.ball_station import BallStation, ShotEvent
 from pendulum_sim.core.command_gate import CommandGate
 from pendulum_sim.core.hardware import Imperfections, SimulatedPlant
 from pendulum_sim.core.models import MODEL_MODULES, load_model, make_params
-from pendulum_sim.plant_loops import LOOPS
+from pendulum_sim.plant_loops import LOOPS, stamp_ns_of
 
 PARAMETERS = [
     ParameterSpec('model', 'furuta', 'Plant model', choices=tuple(MODEL_MODULES),
@@ -100,11 +99,6 @@ PARAMETERS = [
 RUNTIME = {p.name for p in PARAMETERS if p.runtime}
 
 
-def stamp_from_ns(ns: int) -> TimeMsg:
-    """A stamp [ns] as a ``builtin_interfaces/Time``."""
-    return TimeMsg(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))
-
-
 def build_rig(model, param, model_param_names):
     """The rig the parameters describe: ``(hw, ball, x0)``.
 
@@ -150,24 +144,6 @@ def build_rig(model, param, model_param_names):
         ball = BallStation(hw.params, param('ball.position'), param('ball.window'),
                            param('ball.loft'), param('ball.flight_model'))
     return hw, ball, x0
-
-
-def impact_message(shot: ShotEvent, stamp_ns: int) -> GolfImpact:
-    """``golf/impact`` of a shot at plant time ``stamp_ns``."""
-    imp, flight = shot.impact, shot.flight
-    msg = GolfImpact()
-    msg.header.stamp = stamp_from_ns(stamp_ns)
-    msg.header.frame_id = 'world'
-    msg.pre_state = [float(v) for v in imp.pre_state]
-    msg.post_state = [float(v) for v in imp.post_state]
-    msg.head_speed = float(imp.head_speed)
-    msg.ball_speed = float(imp.ball_speed)
-    msg.launch_angle = float(imp.launch_angle)
-    msg.spin = float(imp.spin)
-    msg.carry = float(flight.carry)
-    msg.apex = float(flight.apex)
-    msg.flight_time = float(flight.flight_time)
-    return msg
 
 
 def status_message(gate: CommandGate, counts: dict, periods: tuple, applied_effort: list,
@@ -266,6 +242,7 @@ class PlantNode(LifecycleNode):
         return self.get_parameter(name).value
 
     def _reset_counters(self, loop_cls):
+        # What status reports counts from configure on: a new gate and new counts.
         self._tick = 0
         self.gate = CommandGate(len(self._model.ACTUATED), self._param('max_effort'),
                                 self._param('watchdog_timeout'), loop_cls.ANSWER_CURRENT_STATE)
@@ -280,6 +257,7 @@ class PlantNode(LifecycleNode):
             self.get_logger().error(f'configure failed: {exc}')
             self.configure_error = str(exc)
             return TransitionCallbackReturn.FAILURE
+        self.configure_error = ''
         self._clock_mode = self._param('clock_mode')
         loop_cls = LOOPS[self._clock_mode]
         self.period_ns = int(round(self._param('period') * 1e9))
@@ -287,7 +265,7 @@ class PlantNode(LifecycleNode):
         self._reset_counters(loop_cls)
         self.joint_pub = self.create_lifecycle_publisher(
             JointState, 'joint_states', self._state_qos or loop_cls.STATE_QOS)
-        self._impact_pub = self.create_lifecycle_publisher(GolfImpact, 'golf/impact', LATCHED_QOS)
+        self.impact_pub = self.create_lifecycle_publisher(GolfImpact, 'golf/impact', LATCHED_QOS)
         self._loop = loop_cls(self)
         self._status_pub = self.create_publisher(PlantStatus, '~/status', STATUS_PUBLISHER_QOS)
         self.command_subscription = self.create_subscription(
@@ -296,8 +274,6 @@ class PlantNode(LifecycleNode):
                           self.create_service(Trigger, '~/estop', self._on_estop)]
         self._status_timer = self.create_timer(1.0 / self._param('status_rate'),
                                                self._publish_status)
-        self._joint_msg = JointState()
-        self._joint_msg.name = list(self._model.JOINT_NAMES)
         self.get_logger().info(
             f'configured: model={self._model.NAME} period={self._param("period") * 1e3:.3f} ms '
             f'clock_mode={self._clock_mode} max_effort={self.hw.max_effort} N m')
@@ -320,7 +296,7 @@ class PlantNode(LifecycleNode):
             self.destroy_service(srv)
         self.destroy_timer(self._status_timer)
         self.destroy_lifecycle_publisher(self.joint_pub)
-        self.destroy_lifecycle_publisher(self._impact_pub)
+        self.destroy_lifecycle_publisher(self.impact_pub)
         self.destroy_publisher(self._status_pub)
         self._loop.destroy()
         self._loop = None
@@ -353,8 +329,7 @@ class PlantNode(LifecycleNode):
         with self.lock:
             if self.hw is None:
                 return
-            answers = msg.state_stamp.sec * 1_000_000_000 + msg.state_stamp.nanosec
-            verdict = self.gate.offer(msg.effort, answers, time.monotonic())
+            verdict = self.gate.offer(msg.effort, stamp_ns_of(msg.state_stamp), time.monotonic())
             if verdict.accepted:
                 self.lock.notify_all()
             elif verdict.new_reason:
@@ -431,26 +406,6 @@ class PlantNode(LifecycleNode):
                 self.loop_counts['impacts'] += 1
                 return shot
         return None
-
-    def state_message(self, stamp_ns: int) -> JointState:
-        """The state to publish stamped ``stamp_ns``, in one reused message (none per tick)."""
-        reading = self.hw.read()
-        msg = self._joint_msg
-        stamp = msg.header.stamp
-        stamp.sec, stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
-        msg.position = reading.position.tolist()
-        msg.velocity = reading.velocity.tolist()
-        msg.effort = reading.effort.tolist()
-        self.gate.state_published(stamp_ns)
-        return msg
-
-    def publish_shot(self, shot: ShotEvent, stamp_ns: int) -> None:
-        """Publish ``golf/impact`` and log the shot."""
-        imp, flight = shot.impact, shot.flight
-        self._impact_pub.publish(impact_message(shot, stamp_ns))
-        self.get_logger().info(
-            f'impact: head {imp.head_speed:.2f} m/s, ball {imp.ball_speed:.2f} m/s at '
-            f'{math.degrees(imp.launch_angle):.1f} deg, carry {flight.carry:.1f} m')
 
     def _publish_status(self):
         if self.hw is None:
