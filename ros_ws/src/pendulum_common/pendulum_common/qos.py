@@ -11,8 +11,8 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 # at 1.5 ms) and a reader further behind loses the oldest (a recorder counts them). A
 # lockstep plant keeps all: a keep-all writer whose history is full (Fast DDS's default
 # resource limit, 5000 samples) refuses the next sample until the slowest reliable reader
-# acknowledges, and the plant waits for that (publish_held_back): no reader loses a state
-# and the plant time simply stops meanwhile. The controller's command and status streams
+# acknowledges, and the plant waits for that (its lockstep loop holds back): no reader loses a
+# state and the plant time simply stops meanwhile. The controller's command and status streams
 # keep the last 10000, more than it publishes while the plant gets 5000 states ahead of a
 # stalled reader, so in lockstep none of them is lost either (and in realtime the controller
 # never waits); so does the plant's status (half an hour at 5 Hz of a plant held back).
