@@ -23,6 +23,12 @@ Clock modes: ``realtime`` runs a deadline-driven loop at the period on its own
 thread (zero-order hold of the newest command); ``lockstep`` publishes
 ``/clock`` and steps only when the command answering the last state has arrived
 (deterministic: two runs with one seed give identical trajectories).
+
+The parts: the command rules (checks, saturation, watchdog, latches) are
+:class:`~pendulum_sim.core.command_gate.CommandGate`, plain Python; the two clock
+modes are the loops of :mod:`pendulum_sim.plant_loops`, one picked on configure;
+this node holds the lifecycle, the parameters, the ROS entities, the services
+and the status.
 """
 
 import math
