@@ -44,11 +44,14 @@ def run_node(program, make_node, args=None, start=None):
         return 2
     node = None
     code = 0
+    # The executor exists before the node announces itself: a signal that shuts the context
+    # down while an executor is being built leaves a half-made executor behind, whose
+    # finaliser prints a traceback.
+    executor = SingleThreadedExecutor()
     try:
         node = make_node()
         if start is not None:
             start(node)
-        executor = SingleThreadedExecutor()
         executor.add_node(node)
         executor.spin()
     except (ValueError, ParameterException) as exc:
