@@ -122,7 +122,7 @@ class Soak:
     def __init__(self, context):
         from pendulum_common.qos import STATE_QOS
         from pendulum_msgs.action import GolfSwing
-        from pendulum_msgs.msg import ControllerStatus, PlantStatus
+        from pendulum_msgs.msg import GolfStatus, PlantStatus
         from pendulum_msgs.srv import Reset
         import rclpy
         from rclpy.action import ActionClient
@@ -140,7 +140,7 @@ class Soak:
         self.controller_last = 0.0
         self.recorder_status = None
         self.node.create_subscription(PlantStatus, '/plant/status', self._on_plant, 10)
-        self.node.create_subscription(ControllerStatus, '/controller/status', self._on_ctrl,
+        self.node.create_subscription(GolfStatus, '/controller/status', self._on_ctrl,
                                       STATE_QOS)
         self.node.create_subscription(String, '/recorder/status', self._on_rec, 10)
 
@@ -196,18 +196,19 @@ def status_dict(msg):
 
 
 def run(args):
-    from pendulum_bringup.experiment import GOLF_NODES, start_nodes, stop_nodes
+    from pendulum_bringup.core.session import recorder_missing
+    from pendulum_bringup.experiment import GOLF_NODES
+    from pendulum_bringup.processes import start_processes, stop_processes
     import rclpy
 
     bag = pathlib.Path(args.bag)
     log_dir = pathlib.Path(args.log_dir or tempfile.mkdtemp(prefix='pendulum-soak-'))
-    ns = argparse.Namespace(clock='realtime', record=str(bag))
     started_wall = time.time()
     specs = GOLF_NODES
     if args.watchdog_timeout:
-        specs = [(n, pkg, exe, [*extra, '-p', f'watchdog_timeout:={args.watchdog_timeout}']
-                  if n == 'plant' else extra) for n, pkg, exe, extra in GOLF_NODES]
-    nodes, log_dir = start_nodes(ns, args.params, specs=specs, log_dir=log_dir)
+        specs = [s.with_args('-p', f'watchdog_timeout:={args.watchdog_timeout}')
+                 if s.name == 'plant' else s for s in GOLF_NODES]
+    nodes = start_processes(specs, args.params, 'realtime', log_dir, record=bag)
     pids = {n.name: n.process.pid for n in nodes}
     context = rclpy.Context()
     # SIGINT must reach this script as KeyboardInterrupt (then the nodes are stopped cleanly),
@@ -249,10 +250,13 @@ def run(args):
     try:
         ok = soak.spin_until(lambda: soak.client.server_is_ready()
                              and soak.reset_client.service_is_ready()
-                             and soak.node.count_subscribers('/joint_states') >= 2
+                             and 'controller' in {i.node_name for i in soak.node
+                                                  .get_subscriptions_info_by_topic(
+                                                      '/joint_states')}
                              and soak.plant_status is not None
-                             and soak.recorder_status is not None
-                             and '/joint_states' in soak.recorder_status.get('topics', ()),
+                             and not recorder_missing(soak.recorder_status,
+                                                      matched=['/joint_states'],
+                                                      flowing=['/joint_states']),
                              60.0, nodes)
         if not ok:
             raise TimeoutError('the nodes did not come up within 60 s')
@@ -338,7 +342,7 @@ def run(args):
         print('soak: interrupted, stopping the nodes', file=sys.stderr)
     finally:
         report['wall_duration_s'] = round(time.monotonic() - t0, 1)
-        codes = stop_nodes(nodes)
+        codes = stop_processes(nodes)
         soak.executor.shutdown()
         soak.node.destroy_node()
         rclpy.shutdown(context=context)

@@ -41,11 +41,53 @@ def test_joint_command_round_trip(ros_env, effort):
 
 def test_every_interface_imports():
     from pendulum_msgs.action import GolfSwing, StateTransfer
-    from pendulum_msgs.msg import ControllerStatus, GolfImpact, PlantStatus
+    from pendulum_msgs.msg import (
+        DoubleTransferStatus,
+        GolfImpact,
+        GolfStatus,
+        PlantStatus,
+        SphericalBalanceStatus,
+    )
     from pendulum_msgs.srv import Calibrate, Reset
 
     impact = GolfImpact()
     assert len(impact.pre_state) == 4 and len(impact.post_state) == 4
-    for cls in (ControllerStatus, PlantStatus, Reset.Request, Calibrate.Response,
-                GolfSwing.Goal, GolfSwing.Feedback, StateTransfer.Result):
+    for cls in (GolfStatus, DoubleTransferStatus, SphericalBalanceStatus, PlantStatus,
+                Reset.Request, Calibrate.Response, GolfSwing.Goal, GolfSwing.Feedback,
+                StateTransfer.Result):
         assert cls() is not None
+    assert len(SphericalBalanceStatus().effort) == 2
+
+
+def test_experiment_status_messages_round_trip(ros_env):
+    """Each experiment's status keeps its named fields (units in the .msg files) over DDS."""
+    from pendulum_common.qos import STATE_QOS, STATUS_PUBLISHER_QOS
+    from pendulum_msgs.msg import DoubleTransferStatus, GolfStatus, SphericalBalanceStatus
+
+    sent = [
+        GolfStatus(phase='approach', armed=True, energy=1.25, energy_reference=1.5, rho1=-0.1,
+                   rho2=0.2, rho3=-0.3, sigma=0.4, head_speed=12.5, effort=-3.0),
+        DoubleTransferStatus(phase='stabilize_UU', target='UU', equilibrium='UU',
+                             path='DD-UD-UU', leg=1, armed=True, link1_energy=1.35,
+                             link1_energy_ud=1.353, link2_energy=0.42, theta1_reference=0.01,
+                             hold_time=4.5, effort=12.0),
+        SphericalBalanceStatus(phase='balancing', armed=True, x3=0.01, x4=-0.02, x3_rate=0.1,
+                               x4_rate=-0.2, tip_delay=0.015, tips_applied=7, energy=0.3,
+                               energy_reference=0.31, tip_speed=0.05, effort=[0.5, -0.25]),
+    ]
+    talker, listener = ros_env.node('status_talker'), ros_env.node('status_listener')
+    for i, msg in enumerate(sent):
+        received = []
+        topic = f'status_{i}'
+        listener.create_subscription(type(msg), topic, received.append, STATE_QOS)
+        pub = talker.create_publisher(type(msg), topic, STATUS_PUBLISHER_QOS)
+        ros_env.spin_until(lambda p=pub: p.get_subscription_count() > 0, 30.0, 'discovery')
+        msg.header.stamp = Time(sec=3, nanosec=1500)
+        pub.publish(msg)
+        ros_env.spin_until(lambda r=received: r, 30.0, type(msg).__name__)
+        got = received[0]
+        for field in msg.get_fields_and_field_types():
+            a, b = getattr(got, field), getattr(msg, field)
+            if field == 'effort' and not isinstance(b, float):  # a fixed array: numpy
+                a, b = list(a), list(b)
+            assert a == b, field

@@ -9,7 +9,9 @@ find_package(std_msgs REQUIRED)
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/JointCommand.msg"
   "msg/PlantStatus.msg"
-  "msg/ControllerStatus.msg"
+  "msg/GolfStatus.msg"
+  "msg/DoubleTransferStatus.msg"
+  "msg/SphericalBalanceStatus.msg"
   "msg/GolfImpact.msg"
   "srv/Reset.srv"
   "srv/Calibrate.srv"

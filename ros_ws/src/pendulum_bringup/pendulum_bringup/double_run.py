@@ -1,58 +1,113 @@
-"""The double pendulum experiment: node processes, the transfer action, figures and summary.
+"""``experiment double``: one chain of state transfers through ``double/transfer``; Fig. 11/12.
 
 ``experiment double --path DD-UD-UU`` (Fig. 11, paths 11 and 9) or ``--path DD-UD-LC-UU``
 (Fig. 12, paths 11, 16 and 13); any chain the machine knows
-(:data:`pendulum_control.core.double_transfer.LEGS`).
+(:data:`pendulum_control.core.double_transfer.LEGS`). Nodes: plant and controller (and the
+recorder). The summary's ``hold_s`` is the result's ``hold_time``.
 """
 
-import json
+from __future__ import annotations
+
 import math
 import pathlib
-import threading
 
 from pendulum_common.qos import STATE_QOS
 from pendulum_msgs.action import StateTransfer
-from pendulum_msgs.msg import ControllerStatus
-import rclpy
-from rclpy.action import ActionClient
-from rclpy.executors import SingleThreadedExecutor
+from pendulum_msgs.msg import DoubleTransferStatus
 from sensor_msgs.msg import JointState
 
-from pendulum_bringup.experiment import progress, start_nodes, stop_nodes, wait_nodes, wall_deadline
+from pendulum_bringup.core.session import (
+    NodeSpec,
+    phase_changes,
+    phase_durations,
+    stamp_seconds,
+)
+from pendulum_bringup.session import Experiment, ExperimentSession
 
 DEFAULT_PATH = 'DD-UD-UU'
+NODES = (
+    NodeSpec('plant', 'pendulum_sim', 'plant', ('-p', 'clock_mode:={clock}')),
+    NodeSpec('controller', 'pendulum_control', 'controller'),
+)
+RECORDED = ('/joint_states', '/controller/status')
 
 
-class Observer:
-    """Joint states and controller status in memory."""
+class DoubleExperiment(Experiment):
+    """One chain: a ``StateTransfer`` goal; the states (for the figure) and the phases."""
 
-    def __init__(self, node):
+    name = 'double'
+    nodes = NODES
+
+    def __init__(self, args, params):
+        super().__init__(args, params)
+        self.path = (getattr(args, 'path', None) or DEFAULT_PATH).upper()
+
+    def attach(self, session: ExperimentSession) -> None:
         self.t, self.x, self.status_t, self.phase = [], [], [], []
-        self.lock = threading.Lock()
-        node.create_subscription(JointState, 'joint_states', self._on_state, STATE_QOS)
-        node.create_subscription(ControllerStatus, 'controller/status', self._on_status,
-                                 STATE_QOS)
+        self.status = None
+        self.result = None
+        # The states are the figure's data.
+        session.subscribe(JointState, '/joint_states', self._on_state, STATE_QOS)
+        session.subscribe(DoubleTransferStatus, '/controller/status', self._on_status,
+                          STATE_QOS)
+        self.client = session.action_client(StateTransfer, 'double/transfer')
 
-    def _on_state(self, msg):
-        with self.lock:
-            self.t.append(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
-            self.x.append([*msg.position[:3], *msg.velocity[:3]])
+    def _on_state(self, msg) -> None:
+        self.t.append(stamp_seconds(msg.header.stamp))
+        self.x.append([*msg.position[:3], *msg.velocity[:3]])
 
-    def _on_status(self, msg):
-        with self.lock:
-            self.status_t.append(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
-            self.phase.append(msg.phase)
+    def _on_status(self, msg) -> None:
+        self.status = msg
+        self.status_t.append(stamp_seconds(msg.header.stamp))
+        self.phase.append(msg.phase)
 
-    def phase_entries(self):
-        """``[(t, phase), ...]`` at each change of phase in the status stream."""
-        out = []
-        for t, ph in zip(self.status_t, self.phase, strict=False):
-            if not out or out[-1][1] != ph:
-                out.append((t, ph))
-        return out
+    def drive(self, session: ExperimentSession) -> None:
+        session.wait_for_server(self.client, 'the double/transfer action')
+        session.wait_for_subscribers('/joint_states', ['controller'])
+        session.wait_for_own_subscriptions(['/joint_states'])
+        session.wait_for_recorder(matched=RECORDED, flowing=['/joint_states'])
+        path, clock = self.path, self.args.clock
+        goal = StateTransfer.Goal(target=path.split('-')[-1], path=path)
+
+        def show(fb) -> str:
+            st = self.status
+            t = self.status_t[-1] - self.status_t[0] if self.status_t else 0.0
+            held = f'  held {st.hold_time:5.2f} s' if st is not None else ''
+            return (f'double {path} [{clock}] t={t:6.2f} s  phase={fb.phase:<14} '
+                    f'at={fb.equilibrium or "-":<3}{held}')
+
+        self.result = session.run_goal(self.client, goal, f'the transfer goal {path}', show)
+
+    def summary(self) -> dict:
+        r = self.result
+        entries = phase_changes(self.status_t, self.phase)
+        t0 = entries[0][0] if entries else 0.0
+        t_end = self.t[-1] if self.t else 0.0
+        return {
+            'path': self.path,
+            'success': bool(r is not None and r.success),
+            'message': r.message if r is not None else 'no result',
+            'path_taken': r.path_taken if r is not None else '',
+            'time_s': r.time if r is not None else None,
+            'hold_s': r.hold_time if r is not None else 0.0,
+            'final_phase': r.final_phase if r is not None else '',
+            'phase_entries': [(round(t - t0, 4), ph) for t, ph in entries],
+            'phase_times_s': phase_durations(entries, t_end),
+            'samples': {'joint_states': len(self.t), 'controller_status': len(self.phase)},
+        }
+
+    def figures(self, out_dir: pathlib.Path) -> list[pathlib.Path]:
+        if not self.t:
+            return []
+        entries = phase_changes(self.status_t, self.phase)
+        t0 = entries[0][0] if entries else 0.0
+        return [plot_transfer([t - t0 for t in self.t], self.x,
+                              [(t - t0, ph) for t, ph in entries], self.path,
+                              pathlib.Path(out_dir) / figure_name(self.path))]
 
 
-def plot_transfer(t, x, phase_entries, path, out_png, title=None):
+def plot_transfer(t, x, phase_entries, path: str, out_png,
+                  title: str | None = None) -> pathlib.Path:
     """Fig. 11/12 style: theta0, theta1, theta2 against time, phases shaded. Returns the path."""
     import matplotlib
     matplotlib.use('Agg')
@@ -88,100 +143,7 @@ def plot_transfer(t, x, phase_entries, path, out_png, title=None):
     return out_png
 
 
-def figure_name(path):
+def figure_name(path: str) -> str:
+    """File name of the figure of a chain (the paper's figure number where it has one)."""
     return {'DD-UD-UU': 'fig11_DD-UD-UU.png',
             'DD-UD-LC-UU': 'fig12_DD-UD-LC-UU.png'}.get(path, f'transfer_{path}.png')
-
-
-def run_double(args, params_path):
-    """Run one chain; return the summary dict."""
-    path = (getattr(args, 'path', None) or DEFAULT_PATH).upper()
-    target = path.split('-')[-1]
-    nodes, log_dir = start_nodes(args, params_path)
-    expired = wall_deadline(args.timeout)
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    node = rclpy.create_node('experiment_double', context=context)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    observer = Observer(node)
-    client = ActionClient(node, StateTransfer, 'double/transfer')
-    result = None
-    feedback = {}
-    try:
-        wait_nodes(executor, lambda: client.server_is_ready(), expired, nodes,
-             'the double/transfer action')
-        listeners = 3 if args.record else 2
-        wait_nodes(executor, lambda: node.count_subscribers('/joint_states') >= listeners, expired,
-             nodes, 'the subscribers of /joint_states')
-        send = client.send_goal_async(StateTransfer.Goal(target=target, path=path),
-                                      feedback_callback=lambda f: feedback.update(
-                                          fb=f.feedback))
-        wait_nodes(executor, send.done, expired, nodes, 'goal acceptance')
-        handle = send.result()
-        if not handle.accepted:
-            raise RuntimeError(f'the controller rejected the transfer goal {path}')
-        future = handle.get_result_async()
-
-        def show():
-            fb = feedback.get('fb')
-            with observer.lock:
-                t = observer.t[-1] if observer.t else 0.0
-            if fb is not None:
-                progress(f'double {path} [{args.clock}] t={t:6.2f} s  phase={fb.phase:<14} '
-                         f'at={fb.equilibrium or "-":<3}', args.quiet)
-            return future.done()
-
-        wait_nodes(executor, show, expired, nodes, f'the transfer {path}')
-        result = future.result().result
-        progress('', args.quiet)
-    finally:
-        codes = stop_nodes(nodes)
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.shutdown(context=context)
-    return finish(args, path, observer, result, codes, log_dir)
-
-
-def _phase_times(entries, t_end):
-    out = {}
-    ends = [e[0] for e in entries[1:]] + [t_end]
-    for (t0, ph), t1 in zip(entries, ends, strict=True):
-        out[ph] = out.get(ph, 0.0) + (t1 - t0)
-    return out
-
-
-def finish(args, path, observer, result, codes, log_dir):
-    entries = observer.phase_entries()
-    t_end = observer.t[-1] if observer.t else 0.0
-    t0 = entries[0][0] if entries else 0.0
-    hold = 0.0
-    if result is not None and 'held ' in result.message:
-        try:
-            hold = float(result.message.split('held ')[1].split(' s')[0])
-        except ValueError:
-            hold = 0.0
-    summary = {
-        'experiment': 'double', 'clock_mode': args.clock, 'path': path,
-        'success': bool(result is not None and result.success),
-        'message': result.message if result is not None else 'no result',
-        'path_taken': result.path_taken if result is not None else '',
-        'time_s': result.time if result is not None else None,
-        'hold_s': hold,
-        'phase_entries': [(round(t - t0, 4), ph) for t, ph in entries],
-        'phase_times_s': _phase_times(entries, t_end),
-        'samples': {'joint_states': len(observer.t), 'controller_status': len(observer.phase)},
-        'node_exit_codes': codes, 'logs': str(log_dir),
-    }
-    if args.record:
-        summary['recording'] = str(args.record)
-    if args.figures and observer.t:
-        out = pathlib.Path(args.figures) / figure_name(path)
-        ts = [t - t0 for t in observer.t]
-        summary['figures'] = [str(plot_transfer(
-            ts, observer.x, [(t - t0, ph) for t, ph in entries], path, out))]
-    if args.summary:
-        p = pathlib.Path(args.summary)
-        p.parent.mkdir(parents=True, exist_ok=True)
-        p.write_text(json.dumps(summary, indent=2) + '\n')
-    return summary

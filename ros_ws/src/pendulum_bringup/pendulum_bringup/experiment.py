@@ -4,8 +4,11 @@ Starts the experiment's node processes (plant, controller, and the recorder with
 ``--record``) with a parameter file, drives the experiment through its action,
 shows a progress line, stops every process cleanly, then writes the figures and a
 summary JSON. Exit status 0 only if the experiment succeeded (for golf: the shot
-happened).
+happened). The steps are :class:`pendulum_bringup.session.ExperimentSession`'s; each
+experiment is an :class:`pendulum_bringup.session.Experiment` naming what differs.
 """
+
+from __future__ import annotations
 
 import argparse
 import importlib
@@ -13,25 +16,22 @@ import json
 import math
 import pathlib
 import sys
-import tempfile
-import time
 
 import yaml
 
-from pendulum_bringup.processes import NodeProcess
+from pendulum_bringup.core.session import NodeSpec
 
-# Experiment name -> 'module:function' running it: function(args, params_path) -> summary dict
-# (raises RuntimeError / TimeoutError / FileNotFoundError on failure).
+# Experiment name -> 'module:class' of its pendulum_bringup.session.Experiment.
 RUNNERS = {
-    'golf': 'pendulum_bringup.golf_run:run_golf',
-    'double': 'pendulum_bringup.double_run:run_double',
-    'spherical': 'pendulum_bringup.spherical_run:run_spherical',
+    'golf': 'pendulum_bringup.golf_run:GolfExperiment',
+    'double': 'pendulum_bringup.double_run:DoubleExperiment',
+    'spherical': 'pendulum_bringup.spherical_run:SphericalExperiment',
 }
 EXPERIMENTS = tuple(RUNNERS)
 CLOCKS = ('realtime', 'lockstep')
 
 
-def default_params_file(experiment):
+def default_params_file(experiment: str) -> pathlib.Path:
     """The installed parameter file of an experiment (``share/pendulum_bringup/config``)."""
     try:
         from ament_index_python.packages import get_package_share_directory
@@ -41,7 +41,7 @@ def default_params_file(experiment):
     return share / 'config' / f'{experiment}.yaml'
 
 
-def load_params_file(path):
+def load_params_file(path: str | pathlib.Path) -> dict:
     """Parse and check a ROS parameter file; raise ValueError with a one-line reason."""
     path = pathlib.Path(path)
     try:
@@ -60,7 +60,8 @@ def load_params_file(path):
     return data
 
 
-def parse_args(argv):
+def parse_args(argv: list[str]) -> argparse.Namespace:
+    """The command line, checked (``SystemExit`` 2 with a usage error otherwise)."""
     parser = argparse.ArgumentParser(
         prog='experiment', description='Run one experiment of the pendulum stack end to end.')
     parser.add_argument('name', choices=EXPERIMENTS, help='the experiment')
@@ -88,19 +89,21 @@ def parse_args(argv):
     return args
 
 
-def main(argv=None):
+def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``experiment`` executable."""
     args = parse_args(sys.argv[1:] if argv is None else argv)
     params_path = pathlib.Path(args.params) if args.params else default_params_file(args.name)
     try:
-        load_params_file(params_path)
+        params = load_params_file(params_path)
     except ValueError as exc:
         print(f'experiment: error: {exc}', file=sys.stderr)
         return 2
-    module, function = RUNNERS[args.name].split(':')
-    runner = getattr(importlib.import_module(module), function)
+    # Imported here: the parameter file's errors need no ROS.
+    from pendulum_bringup.session import run_experiment
+    module, name = RUNNERS[args.name].split(':')
+    experiment = getattr(importlib.import_module(module), name)(args, params)
     try:
-        summary = runner(args, params_path)
+        summary = run_experiment(experiment, params_path)
     except KeyboardInterrupt:
         print('\nexperiment: interrupted', file=sys.stderr)
         return 130
@@ -111,65 +114,11 @@ def main(argv=None):
     return 0 if summary.get('success') else 1
 
 
+# The golf nodes, for scripts that start them themselves (scripts/soak.py).
 GOLF_NODES = [
-    # (name, package, executable, extra ROS arguments)
-    ('plant', 'pendulum_sim', 'plant', ['-p', 'clock_mode:={clock}']),
-    ('controller', 'pendulum_control', 'controller', []),
+    NodeSpec('plant', 'pendulum_sim', 'plant', ('-p', 'clock_mode:={clock}')),
+    NodeSpec('controller', 'pendulum_control', 'controller'),
 ]
-
-
-def start_nodes(args, params_path, specs=GOLF_NODES, log_dir=None):
-    """Start an experiment's node processes, each with the parameter file; the recorder last.
-
-    ``specs`` lists ``(name, package, executable, extra_ros_args)``; ``{clock}`` in an
-    argument is replaced by the ``--clock`` option.
-    """
-    log_dir = pathlib.Path(log_dir or tempfile.mkdtemp(prefix='pendulum-experiment-'))
-    common = ['--params-file', str(params_path)]
-    nodes = [NodeProcess(name, pkg, exe, [*common, *(a.format(clock=args.clock) for a in extra)],
-                         log_dir)
-             for name, pkg, exe, extra in specs]
-    if args.record:
-        out = pathlib.Path(args.record)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        if out.exists():
-            out.unlink()  # a fresh recording, not an append to an old one
-        nodes.append(NodeProcess('recorder', 'pendulum_bag', 'recorder',
-                                 [*common, '-p', f'output:={out}'], log_dir))
-    for node in nodes:
-        node.start()
-    return nodes, log_dir
-
-
-def stop_nodes(nodes):
-    """Stop the plant and controller first, the recorder last (it records their end)."""
-    codes = {}
-    for node in nodes:
-        codes[node.name] = node.stop()
-    return codes
-
-
-def progress(text, quiet):
-    if not quiet:
-        sys.stderr.write('\r' + text.ljust(100)[:100])
-        sys.stderr.flush()
-
-
-def wait_nodes(executor, predicate, expired, nodes, what, poll=0.05):
-    """Spin ``executor`` until ``predicate()``; fail fast if a node process died or time is up."""
-    while not predicate():
-        if expired():
-            raise TimeoutError(f'timed out waiting for {what}')
-        for n in nodes:
-            if not n.alive():
-                raise RuntimeError(f'node {n.name} exited ({n.process.returncode}) while '
-                                   f'waiting for {what}:\n{n.tail()}')
-        executor.spin_once(timeout_sec=poll)
-
-
-def wall_deadline(timeout):
-    start = time.monotonic()
-    return lambda: time.monotonic() - start > timeout
 
 
 if __name__ == '__main__':

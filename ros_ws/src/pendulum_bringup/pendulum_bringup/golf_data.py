@@ -4,6 +4,8 @@ Filled live from the topics (the orchestrator) or from an MCAP recording
 (:meth:`GolfData.from_recording`), so a figure can always be redrawn from a bag.
 """
 
+from __future__ import annotations
+
 import math
 import pathlib
 
@@ -11,15 +13,21 @@ import numpy as np
 from pendulum_sim.core import furuta
 from pendulum_sim.core.ball_flight import COEFFICIENT_MODELS, fly
 
-
-def _t(stamp):
-    return stamp.sec + stamp.nanosec * 1e-9
+from pendulum_bringup.core.session import first_entries
+from pendulum_bringup.core.session import stamp_seconds as _t
 
 
 class GolfData:
-    """Joint states, controller status and the impact of one shot (plant time, SI)."""
+    """Joint states, controller status (``pendulum_msgs/GolfStatus``) and the impact of one
+    shot (plant time, SI).
 
-    def __init__(self, params=None):
+    Parameters
+    ----------
+    params : pendulum_sim.core.furuta.FurutaParams, optional
+        The model the head speed is computed with (default: the default parameter set).
+    """
+
+    def __init__(self, params: furuta.FurutaParams | None = None):
         self.params = params or furuta.FurutaParams()
         self.t, self.q, self.dq, self.effort = [], [], [], []
         self.status_t, self.phase, self.energy, self.energy_ref = [], [], [], []
@@ -27,26 +35,28 @@ class GolfData:
         self.impact = None
 
     # -- filling -------------------------------------------------------------
-    def add_state(self, msg):
+    def add_state(self, msg) -> None:
+        """Append a ``sensor_msgs/JointState``."""
         self.t.append(_t(msg.header.stamp))
         self.q.append(tuple(msg.position[:2]))
         self.dq.append(tuple(msg.velocity[:2]))
         self.effort.append(msg.effort[0] if len(msg.effort) else 0.0)
 
-    def add_status(self, msg):
+    def add_status(self, msg) -> None:
+        """Append a ``pendulum_msgs/GolfStatus``."""
         self.status_t.append(_t(msg.header.stamp))
         self.phase.append(msg.phase)
         self.energy.append(msg.energy)
         self.energy_ref.append(msg.energy_reference)
-        rho = list(msg.rho) + [float('nan')] * 3
-        self.rho.append(tuple(rho[:3]))
+        self.rho.append((msg.rho1, msg.rho2, msg.rho3))
         self.sigma.append(msg.sigma)
 
-    def add_impact(self, msg):
+    def add_impact(self, msg) -> None:
+        """Keep the ``pendulum_msgs/GolfImpact``."""
         self.impact = msg
 
     @classmethod
-    def from_recording(cls, path):
+    def from_recording(cls, path: str | pathlib.Path) -> GolfData:
         """Read ``/joint_states``, ``/controller/status`` and ``/golf/impact`` from an MCAP file."""
         from pendulum_bag.core.reader import BagReader
         data = cls()
@@ -56,17 +66,17 @@ class GolfData:
             handlers[msg.topic](value)
         return data
 
-    def last_time(self):
+    def last_time(self) -> float:
+        """Plant time from the first to the last joint state [s]."""
         return self.t[-1] - self.t[0] if len(self.t) > 1 else 0.0
 
-    def phase_entries(self):
+    def status_time(self) -> float:
+        """Plant time from the first to the last controller status [s] (the swing's time)."""
+        return self.status_t[-1] - self.status_t[0] if self.status_t else 0.0
+
+    def phase_entries(self) -> dict[str, float]:
         """Time from the swing's start at which each phase was first reported [s]."""
-        if not self.status_t:
-            return {}
-        t0, entries = self.status_t[0], {}
-        for t, phase in zip(self.status_t, self.phase, strict=True):
-            entries.setdefault(phase, round(t - t0, 4))
-        return entries
+        return first_entries(self.status_t, self.phase)
 
     # -- figures -------------------------------------------------------------
     def arrays(self):
@@ -78,7 +88,7 @@ class GolfData:
         _, x = self.arrays()
         return np.array([furuta.head_speed(xi, self.params) for xi in x])
 
-    def figures(self, out_dir):
+    def figures(self, out_dir: str | pathlib.Path) -> list[pathlib.Path]:
         """Write Fig. 3, 4, 5, 8 and 13 of the paper as PNG into ``out_dir``; return the paths."""
         import matplotlib
         matplotlib.use('Agg')
@@ -123,8 +133,8 @@ class GolfData:
         fig, axes = plt.subplots(3, 1, figsize=(7, 6), sharex=True)
         ts = np.asarray(self.status_t) - (self.t[0] if self.t else 0.0)
         rho = np.asarray(self.rho) if self.rho else np.zeros((0, 3))
-        labels = [r'$\rho_1$ energy (normalised)', r'$\rho_2$ base error [rad]',
-                  r'$\rho_3$ base rate error [rad/s]']
+        labels = [r'$\rho_1$ energy (normalised)', r'$\rho_2$ base error (normalised)',
+                  r'$\rho_3$ base rate error (normalised)']
         for i, ax in enumerate(axes):
             ax.plot(ts, rho[:, i] if len(rho) else [], lw=0.8)
             ax.set(ylabel=labels[i])

@@ -83,3 +83,55 @@ class NodeProcess:
             return '\n'.join(self.log_path.read_text().splitlines()[-lines:])
         except OSError:
             return ''
+
+
+def start_processes(specs, params_path, clock, log_dir, record=None):
+    """Start an experiment's node processes, each with the parameter file; the recorder last.
+
+    Parameters
+    ----------
+    specs : sequence of pendulum_bringup.core.session.NodeSpec
+        The nodes, started in order.
+    params_path : path-like
+        Parameter file passed to every process (``--params-file``).
+    clock : str
+        Substituted for ``{clock}`` in the node arguments.
+    log_dir : path-like
+        Where the logs go.
+    record : path-like, optional
+        Also start the recorder writing this ``.mcap`` (an existing file is replaced).
+
+    Returns
+    -------
+    list of NodeProcess
+        Started; every executable is looked up before the first one starts, so a missing one
+        raises ``FileNotFoundError`` with nothing left running.
+    """
+    from pendulum_bringup.core.session import recorder_spec
+    specs = list(specs)
+    if record is not None:
+        out = pathlib.Path(record)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        if out.exists():
+            out.unlink()  # a fresh recording, not an append to an old one
+        specs.append(recorder_spec(out))
+    processes = [NodeProcess(s.name, s.package, s.executable, s.arguments(params_path, clock),
+                             log_dir) for s in specs]
+    try:
+        for process in processes:
+            process.start()
+    except BaseException:
+        stop_processes(processes)
+        raise
+    return processes
+
+
+def stop_processes(processes):
+    """Stop processes in start order (the recorder, started last, records the others' end).
+
+    Returns
+    -------
+    dict of str to int
+        Exit code per process name (None for one never started).
+    """
+    return {process.name: process.stop() for process in processes}

@@ -15,8 +15,8 @@ recorder with ``--record``. Sequence:
    (deviations) as PNG.
 """
 
-import functools
-import json
+from __future__ import annotations
+
 import math
 import pathlib
 import threading
@@ -26,38 +26,25 @@ from lifecycle_msgs.msg import Transition
 from lifecycle_msgs.srv import ChangeState
 import numpy as np
 from pendulum_common.qos import STATE_QOS
-from pendulum_msgs.msg import ControllerStatus
+from pendulum_msgs.msg import SphericalBalanceStatus
 from pendulum_msgs.srv import Calibrate
 from pendulum_sim.core import spherical_scara
 from pendulum_sim.core.camera import FastRenderer, camera_from_params
 from pendulum_sim.core.models import make_params
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from sensor_msgs.msg import JointState
 
-from pendulum_bringup.experiment import (
-    load_params_file,
-    progress,
-    start_nodes,
-    stop_nodes,
-    wait_nodes,
-    wall_deadline,
+from pendulum_bringup.core.session import NodeSpec
+from pendulum_bringup.core.session import stamp_seconds as _t
+from pendulum_bringup.session import Experiment, ExperimentSession
+
+NODES = (
+    NodeSpec('plant', 'pendulum_sim', 'plant', ('-p', 'clock_mode:={clock}')),
+    NodeSpec('camera', 'pendulum_sim', 'camera'),
+    NodeSpec('vision', 'pendulum_vision', 'vision'),
+    NodeSpec('controller', 'pendulum_control', 'controller'),
 )
-
-# Camera-synchronised steps are short: poll the executor every 20 ms.
-wait = functools.partial(wait_nodes, poll=0.02)
-
-NODES = [
-    ('plant', 'pendulum_sim', 'plant', ['-p', 'clock_mode:={clock}']),
-    ('camera', 'pendulum_sim', 'camera', []),
-    ('vision', 'pendulum_vision', 'vision', []),
-    ('controller', 'pendulum_control', 'controller', []),
-]
+RECORDED = ('/joint_states', '/controller/status', '/vision/tip')
 ORCHESTRATOR_DEFAULTS = {'balance_s': 30.0, 'settle_s': 5.0, 'grid_n': 5, 'grid_half_width': 0.1}
-
-
-def _t(stamp):
-    return stamp.sec + stamp.nanosec * 1e-9
 
 
 class SphericalData:
@@ -78,11 +65,12 @@ class SphericalData:
             self.effort.append(tuple(msg.effort[:2]) if len(msg.effort) >= 2 else (0.0, 0.0))
 
     def add_status(self, msg):
+        """Append a ``pendulum_msgs/SphericalBalanceStatus``: the estimate and the tip delay."""
         with self.lock:
             self.status_t.append(_t(msg.header.stamp))
-            self.rho.append(tuple(msg.rho[:4]) if len(msg.rho) >= 4 else (math.nan,) * 4)
+            self.rho.append((msg.x3, msg.x4, msg.x3_rate, msg.x4_rate))
             self.phase.append(msg.phase)
-            self.tip_age.append(msg.sigma)
+            self.tip_age.append(msg.tip_delay)
 
     def add_tip(self, msg):
         with self.lock:
@@ -115,93 +103,113 @@ def calibration_points(camera, params, n, half_width, rng):
     return uv, xy[keep]
 
 
-def run_spherical(args, params_path):
-    """Calibrate, balance, summarise (raises RuntimeError/TimeoutError on failure)."""
-    params = load_params_file(params_path)
-    orch = {**ORCHESTRATOR_DEFAULTS,
-            **params.get('orchestrator', {}).get('ros__parameters', {})}
-    cam_params = params.get('camera', {}).get('ros__parameters', {})
-    plant_set = params.get('plant', {}).get('ros__parameters', {}).get('parameter_set', '')
-    camera = camera_from_params({k: v for k, v in cam_params.items() if k != 'parameter_set'})
-    rig = make_params(spherical_scara, cam_params.get('parameter_set', ''))
+class SphericalExperiment(Experiment):
+    """Calibrate through ``/vision/calibrate``, bring the plant up, balance for ``balance_s``."""
 
-    specs = list(NODES)
-    if args.clock == 'lockstep':
-        # Camera-synchronised lockstep: a state waits for the reading of the frame exposed one
-        # period + latency before it (docs/spherical_balance.md).
-        period = params.get('plant', {}).get('ros__parameters', {}).get('period', 0.0015)
-        sync = (float(cam_params.get('latency', 0.005)) + 1.0 / float(cam_params.get('rate', 200.0))
-                + float(period))
-        specs[3] = (*specs[3][:3], ['-p', f'camera_sync:={sync:.6f}'])
-    nodes, log_dir = start_nodes(args, params_path, specs)
-    expired = wall_deadline(args.timeout)
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    node = rclpy.create_node('experiment_spherical', context=context)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    data = SphericalData()
-    node.create_subscription(JointState, 'joint_states', data.add_state, STATE_QOS)
-    node.create_subscription(ControllerStatus, 'controller/status', data.add_status, STATE_QOS)
-    node.create_subscription(PointStamped, '/vision/tip', data.add_tip, 50)
-    cal = {}
-    try:
+    name = 'spherical'
+    nodes = NODES
+
+    def __init__(self, args, params):
+        super().__init__(args, params)
+        section = lambda name: params.get(name, {}).get('ros__parameters', {})  # noqa: E731
+        self.orch = {**ORCHESTRATOR_DEFAULTS, **section('orchestrator')}
+        self.cam_params = section('camera')
+        self.plant_params = section('plant')
+        self.plant_set = self.plant_params.get('parameter_set', '')
+        self.camera = camera_from_params(
+            {k: v for k, v in self.cam_params.items() if k != 'parameter_set'})
+        self.rig = make_params(spherical_scara, self.cam_params.get('parameter_set', ''))
+        self.balance_s = float(self.orch['balance_s'])
+
+    def node_specs(self) -> list[NodeSpec]:
+        specs = list(self.nodes)
+        if self.args.clock == 'lockstep':
+            # Camera-synchronised lockstep: a state waits for the reading of the frame exposed
+            # one period + latency before it (docs/spherical_balance.md).
+            cam = self.cam_params
+            sync = (float(cam.get('latency', 0.005)) + 1.0 / float(cam.get('rate', 200.0))
+                    + float(self.plant_params.get('period', 0.0015)))
+            specs[3] = specs[3].with_args('-p', f'camera_sync:={sync:.6f}')
+        return specs
+
+    def attach(self, session: ExperimentSession) -> None:
+        self.data = SphericalData()
+        self.cal = {}
+        # The true angles are the summary's deviations and the estimator's reference.
+        session.subscribe(JointState, '/joint_states', self.data.add_state, STATE_QOS)
+        session.subscribe(SphericalBalanceStatus, '/controller/status', self.data.add_status,
+                          STATE_QOS)
+        session.subscribe(PointStamped, '/vision/tip', self.data.add_tip, 50)
+        self.calibrate = session.service_client(Calibrate, '/vision/calibrate')
+        self.lifecycle = session.service_client(ChangeState, 'plant/change_state')
+
+    def drive(self, session: ExperimentSession) -> None:
+        # Camera-synchronised steps are short: poll the executor every 20 ms.
+        session.poll = 0.02
         # 1. Calibration.
-        client = node.create_client(Calibrate, '/vision/calibrate')
-        wait(executor, client.service_is_ready, expired, nodes, 'the /vision/calibrate service')
-        uv, xy = calibration_points(camera, rig, int(orch['grid_n']),
-                                    float(orch['grid_half_width']), np.random.default_rng(11))
-        future = client.call_async(Calibrate.Request(
+        session.wait_for_server(self.calibrate, 'the /vision/calibrate service')
+        uv, xy = calibration_points(self.camera, self.rig, int(self.orch['grid_n']),
+                                    float(self.orch['grid_half_width']),
+                                    np.random.default_rng(11))
+        res = session.call(self.calibrate, Calibrate.Request(
             u=uv[:, 0].tolist(), v=uv[:, 1].tolist(), x=xy[:, 0].tolist(),
-            y=xy[:, 1].tolist(), model='affine'))
-        wait(executor, future.done, expired, nodes, 'the calibration')
-        res = future.result()
+            y=xy[:, 1].tolist(), model='affine'), 'the calibration')
         if not res.success:
             raise RuntimeError(f'calibration failed: {res.message}')
-        cal = {'uv': uv, 'xy': xy, 'coefficients': list(res.coefficients), 'rms': res.rms,
-               'max_error': res.max_error, 'points': res.points, 'message': res.message}
-        progress(f'spherical: {res.message}', args.quiet)
+        self.cal = {'uv': uv, 'xy': xy, 'coefficients': list(res.coefficients), 'rms': res.rms,
+                    'max_error': res.max_error, 'points': res.points, 'message': res.message}
+        session.progress(f'spherical: {res.message}')
 
-        # 2. Balance: bring the plant up once everyone listens.
-        # The measurement chain connected end to end before the pendulum starts to fall.
-        wait(executor, lambda: node.count_subscribers('/camera/image_raw') >= 1
-             and node.count_subscribers('/vision/tip') >= 2
-             and node.count_publishers('/vision/tip') >= 1, expired, nodes,
-             'the camera -> vision -> controller chain')
-        lifecycle = node.create_client(ChangeState, 'plant/change_state')
-        wait(executor, lifecycle.service_is_ready, expired, nodes, 'the plant lifecycle')
-        for tid, what in ((Transition.TRANSITION_CONFIGURE, 'configure'),
-                          (Transition.TRANSITION_ACTIVATE, 'activate')):
-            if tid == Transition.TRANSITION_ACTIVATE:
-                # The recorder subscribes to a topic once it has a publisher (after configure).
-                listeners = 4 if args.record else 3    # controller, camera, us (+ recorder)
-                wait(executor, lambda n=listeners: node.count_subscribers('/joint_states') >= n,
-                     expired, nodes, 'the subscribers of /joint_states')
-            f = lifecycle.call_async(ChangeState.Request(transition=Transition(id=tid)))
-            wait(executor, f.done, expired, nodes, f'plant {what}')
-            if not f.result().success:
-                raise RuntimeError(f'plant {what} failed:\n{nodes[0].tail()}')
-        balance_s = float(orch['balance_s'])
+        # 2. Balance. The measurement chain connected end to end before the pendulum starts
+        # to fall: camera frames to the vision node, its tip readings to the controller.
+        session.wait_for_subscribers('/camera/image_raw', ['vision'])
+        session.wait_for_publishers('/vision/tip', ['vision'])
+        session.wait_for_subscribers('/vision/tip', ['controller'])
+        session.wait_for_own_subscriptions(['/vision/tip'])
+        session.wait_for_server(self.lifecycle, 'the plant lifecycle')
+        self._transition(session, Transition.TRANSITION_CONFIGURE, 'configure')
+        # The states exist from configure on: the controller and the camera answer them, the
+        # recorder subscribes to a topic once it has a publisher.
+        session.wait_for_subscribers('/joint_states', ['controller', 'camera'])
+        session.wait_for_own_subscriptions(['/joint_states'])
+        session.wait_for_recorder(matched=RECORDED)
+        self._transition(session, Transition.TRANSITION_ACTIVATE, 'activate')
+        data, clock, balance_s = self.data, self.args.clock, self.balance_s
 
-        def show():
+        def balanced() -> bool:
             t = data.last_time()
             phase = data.phase_now()
             with data.lock:
                 rho = data.rho[-1] if data.rho else (0.0, 0.0)
-            progress(f'spherical [{args.clock}] t={t:6.2f}/{balance_s:.0f} s  phase={phase:<10}'
-                     f' x3={rho[0]:+.4f} x4={rho[1]:+.4f} rad', args.quiet)
+            session.progress(f'spherical [{clock}] t={t:6.2f}/{balance_s:.0f} s  '
+                             f'phase={phase:<10} x3={rho[0]:+.4f} x4={rho[1]:+.4f} rad')
             return t >= balance_s or phase == 'fallen'
 
-        wait(executor, show, expired, nodes, 'the balance')
-        for _ in range(10):   # the last status messages
-            executor.spin_once(timeout_sec=0.02)
-        progress('', args.quiet)
-    finally:
-        codes = stop_nodes(nodes)
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.shutdown(context=context)
-    return finish(args, data, cal, orch, codes, log_dir, plant_set)
+        session.wait_until(balanced, 'the balance')
+        session.spin_for(10)   # the last status messages
+
+    def _transition(self, session: ExperimentSession, tid: int, what: str) -> None:
+        res = session.call(self.lifecycle, ChangeState.Request(transition=Transition(id=tid)),
+                           f'plant {what}')
+        if not res.success:
+            raise RuntimeError(f'plant {what} failed:\n{session.processes[0].tail()}')
+
+    def summary(self) -> dict:
+        data, cal = self.data, self.cal
+        stats, self._estimate = analyse(data, float(self.orch['settle_s']))
+        success = bool(stats.get('balanced_s', 0.0) >= self.balance_s - 0.05
+                       and not stats.get('fell'))
+        return {'success': success, 'parameter_set': self.plant_set,
+                'balance_target_s': self.balance_s, **stats,
+                'calibration_rms_m': cal.get('rms'),
+                'calibration_max_error_m': cal.get('max_error'),
+                'calibration_points': cal.get('points'),
+                'calibration_coefficients': cal.get('coefficients'),
+                'samples': {'joint_states': len(data.t), 'controller_status': len(data.status_t),
+                            'vision_tip': len(data.tip_t)}}
+
+    def figures(self, out_dir: pathlib.Path) -> list[pathlib.Path]:
+        return figures(pathlib.Path(out_dir), self.data, self.cal, self._estimate)
 
 
 def dominant_period(t, y):
@@ -266,30 +274,6 @@ def analyse(data, settle_s):
         if len(good):
             out['tip_delay_s'] = {'median': float(np.median(good)), 'max': float(good.max())}
     return out, est
-
-
-def finish(args, data, cal, orch, codes, log_dir, plant_set):
-    stats, est = analyse(data, float(orch['settle_s']))
-    balance_s = float(orch['balance_s'])
-    success = bool(stats.get('balanced_s', 0.0) >= balance_s - 0.05 and not stats.get('fell'))
-    summary = {'experiment': 'spherical', 'clock_mode': args.clock, 'success': success,
-               'parameter_set': plant_set, 'balance_target_s': balance_s, **stats,
-               'calibration_rms_m': cal.get('rms'), 'calibration_max_error_m': cal.get('max_error'),
-               'calibration_points': cal.get('points'),
-               'calibration_coefficients': cal.get('coefficients'),
-               'samples': {'joint_states': len(data.t), 'controller_status': len(data.status_t),
-                           'vision_tip': len(data.tip_t)},
-               'node_exit_codes': codes, 'logs': str(log_dir)}
-    if args.record:
-        summary['recording'] = str(args.record)
-    if args.figures:
-        summary['figures'] = [str(p) for p in figures(pathlib.Path(args.figures), data, cal,
-                                                      est)]
-    if args.summary:
-        path = pathlib.Path(args.summary)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(summary, indent=2) + '\n')
-    return summary
 
 
 def figures(out_dir, data, cal, est):

@@ -2,11 +2,12 @@
 
 Wiring of :class:`pendulum_control.core.double_transfer.DoubleTransfer`: it answers every
 ``joint_states`` message with one ``joint_commands`` message carrying the stamp of the state it
-answers, publishes ``~/status`` (``pendulum_msgs/ControllerStatus``; ``energy`` = link-1 energy,
-``energy_reference`` = its Up-Down value, ``rho`` = ``[U2, theta1_ref, hold_time]``) and offers
-the transfer as the action ``double/transfer`` (``pendulum_msgs/StateTransfer``): goal
-``target`` (DD|UD|UU|LC) and optional ``path`` (``'DD-UD-LC-UU'``); feedback ``phase`` and
-``equilibrium``; the result comes once the target has been held ``hold_time`` seconds.
+answers, publishes ``~/status`` (``pendulum_msgs/DoubleTransferStatus``: phase, equilibrium,
+link energies, the link-1 reference, hold time) and offers the transfer as the action
+``double/transfer`` (``pendulum_msgs/StateTransfer``): goal ``target`` (DD|UD|UU|LC) and optional
+``path`` (``'DD-UD-LC-UU'``); feedback ``phase`` and ``equilibrium``; the result (with the
+``hold_time`` reached and the ``final_phase``) comes once the target has been held
+``hold_time`` seconds.
 
 Between goals the machine keeps holding the last target (the plant is never left unanswered
 once a transfer has started).
@@ -19,7 +20,7 @@ import numpy as np
 from pendulum_common.params import ParameterSpec, declare_all, validate_change
 from pendulum_common.qos import COMMAND_PUBLISHER_QOS, STATE_QOS, STATUS_PUBLISHER_QOS
 from pendulum_msgs.action import StateTransfer
-from pendulum_msgs.msg import ControllerStatus, JointCommand
+from pendulum_msgs.msg import DoubleTransferStatus, JointCommand
 from pendulum_sim.core import double_furuta
 from pendulum_sim.core.models import make_params
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
@@ -66,7 +67,7 @@ class DoubleTransferExperiment:
         self._cmd = JointCommand()
         self._cmd_pub = node.create_publisher(JointCommand, 'joint_commands',
             COMMAND_PUBLISHER_QOS)
-        self._status_pub = node.create_publisher(ControllerStatus, '~/status',
+        self._status_pub = node.create_publisher(DoubleTransferStatus, '~/status',
             STATUS_PUBLISHER_QOS)
         node.create_subscription(JointState, 'joint_states', self._on_state, STATE_QOS)
         self._action = ActionServer(
@@ -156,16 +157,20 @@ class DoubleTransferExperiment:
     def _publish_status(self, stamp, x):
         with self._lock:
             m = self.machine
-            msg = ControllerStatus()
+            msg = DoubleTransferStatus()
             msg.header.stamp = stamp
-            msg.experiment = self.name
             msg.phase = m.phase
+            msg.target = m.target
+            msg.equilibrium = m.equilibrium
+            msg.path = '-'.join(m.chain)
+            msg.leg = int(m.leg)
             msg.armed = self.armed
-            msg.energy = float(dc.link1_energy(x, self.model))
-            msg.energy_reference = float(dc.link1_energy_ud(self.model))
-            msg.rho = [float(dc.link2_energy(x, self.model)), float(m.theta1_ref),
-                       float(m.hold_time)]
-            msg.effort = [float(m.effort)]
+            msg.link1_energy = float(dc.link1_energy(x, self.model))
+            msg.link1_energy_ud = float(dc.link1_energy_ud(self.model))
+            msg.link2_energy = float(dc.link2_energy(x, self.model))
+            msg.theta1_reference = float(m.theta1_ref)
+            msg.hold_time = float(m.hold_time)
+            msg.effort = float(m.effort)
         self._status_pub.publish(msg)
 
     # -- the action ------------------------------------------------------------------------
@@ -197,6 +202,8 @@ class DoubleTransferExperiment:
             res.success = (m.phase != 'aborted' and bool(m.chain) and m.leg >= len(m.chain) - 1
                            and not handle.is_cancel_requested)
             res.time = float((self._last_t or 0.0) - self._goal_t0)
+            res.hold_time = float(m.hold_time)
+            res.final_phase = m.phase
             res.message = (f'{"-".join(m.chain)}: phase {m.phase}, held {m.hold_time:.2f} s'
                            + (f' ({m.abort_reason})' if m.abort_reason else ''))
         if handle.is_cancel_requested:

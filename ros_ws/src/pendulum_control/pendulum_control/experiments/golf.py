@@ -2,7 +2,7 @@
 
 It answers every ``joint_states`` message with one ``joint_commands`` message
 carrying the stamp of the state it answers (so the plant can run in lockstep
-and measure latency), publishes ``~/status`` (``pendulum_msgs/ControllerStatus``)
+and measure latency), publishes ``~/status`` (``pendulum_msgs/GolfStatus``)
 and offers the experiment as an action: ``golf/swing`` (``pendulum_msgs/GolfSwing``).
 
 It only commands the plant while *armed*: from the start of a swing until the
@@ -16,7 +16,7 @@ import threading
 from pendulum_common.params import ParameterSpec, declare_all, validate_change
 from pendulum_common.qos import COMMAND_PUBLISHER_QOS, LATCHED_QOS, STATE_QOS, STATUS_PUBLISHER_QOS
 from pendulum_msgs.action import GolfSwing as GolfSwingAction
-from pendulum_msgs.msg import ControllerStatus, GolfImpact, JointCommand, PlantStatus
+from pendulum_msgs.msg import GolfImpact, GolfStatus, JointCommand, PlantStatus
 from pendulum_sim.core import furuta
 from pendulum_sim.core.models import make_params
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
@@ -69,7 +69,7 @@ class GolfExperiment:
         # so nothing blocks the 1.5 ms control path.
         self._cmd_pub = self.node.create_publisher(JointCommand, 'joint_commands',
             COMMAND_PUBLISHER_QOS)
-        self._status_pub = self.node.create_publisher(ControllerStatus, '~/status',
+        self._status_pub = self.node.create_publisher(GolfStatus, '~/status',
             STATUS_PUBLISHER_QOS)
         self.node.create_subscription(JointState, 'joint_states', self._on_state, STATE_QOS)
         self.node.create_subscription(GolfImpact, 'golf/impact', self._on_impact, LATCHED_QOS)
@@ -246,17 +246,16 @@ class GolfExperiment:
     def _publish_status(self, stamp):
         with self._lock:
             s = self.machine.status()
-        msg = ControllerStatus()
+        msg = GolfStatus()
         msg.header.stamp = stamp
-        msg.experiment = 'golf'
         msg.phase = s['phase']
         msg.armed = self.armed
         msg.energy = float(s['energy'])
         msg.energy_reference = float(s['energy_reference'])
-        msg.rho = [float(r) for r in s['rho']]
+        msg.rho1, msg.rho2, msg.rho3 = (float(r) for r in s['rho'])
         msg.sigma = float(s['sigma'])
         msg.head_speed = float(s['head_speed'])
-        msg.effort = [float(s['effort'])]
+        msg.effort = float(s['effort'])
         self._status_pub.publish(msg)
 
     # -- the action ----------------------------------------------------------

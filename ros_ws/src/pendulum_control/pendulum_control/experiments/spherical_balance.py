@@ -12,9 +12,9 @@ With ``camera_sync`` (lockstep) a state waits for the camera's reading of a rece
 it is answered, so the measurement delay in plant time stays bounded whatever the wall-clock
 speed of the vision process. Arming: ``autostart`` (at the first state), or the
 ``spherical/start`` service
-(``std_srvs/Trigger``); ``spherical/stop`` disarms. ``~/status`` (``ControllerStatus``) carries
-``rho = [x3_hat, x4_hat, x3_dot_hat, x4_dot_hat]`` (the estimated deviations of Fig. 6),
-``sigma`` = the age of the last applied tip measurement [s], ``effort`` the torques.
+(``std_srvs/Trigger``); ``spherical/stop`` disarms. ``~/status``
+(``pendulum_msgs/SphericalBalanceStatus``) carries the estimated deviations of Fig. 6 and their
+rates, the delay of the last applied tip measurement [s] and the torques.
 """
 
 import math
@@ -25,7 +25,7 @@ from geometry_msgs.msg import PointStamped
 import numpy as np
 from pendulum_common.params import ParameterSpec, declare_all
 from pendulum_common.qos import COMMAND_PUBLISHER_QOS, STATE_QOS, STATUS_PUBLISHER_QOS
-from pendulum_msgs.msg import ControllerStatus, JointCommand
+from pendulum_msgs.msg import JointCommand, SphericalBalanceStatus
 from pendulum_sim.core import spherical_scara
 from pendulum_sim.core.models import make_params
 from rcl_interfaces.msg import SetParametersResult
@@ -92,7 +92,7 @@ class SphericalBalanceExperiment:
         self._cmd = JointCommand()
         self._cmd_pub = node.create_publisher(JointCommand, 'joint_commands',
             COMMAND_PUBLISHER_QOS)
-        self._status_pub = node.create_publisher(ControllerStatus, '~/status',
+        self._status_pub = node.create_publisher(SphericalBalanceStatus, '~/status',
             STATUS_PUBLISHER_QOS)
         node.create_subscription(JointState, 'joint_states', self._on_state, STATE_QOS)
         node.create_subscription(PointStamped, '/vision/tip', self._on_tip, 50)
@@ -224,11 +224,11 @@ class SphericalBalanceExperiment:
             u = self.balancer.effort.copy()
             obs = self.balancer.observer
             age = obs.last_tip_delay
+            tips = obs.tip_applied
             phase, armed = self.phase, self.armed
         p = self.model
-        msg = ControllerStatus()
+        msg = SphericalBalanceStatus()
         msg.header.stamp = stamp
-        msg.experiment = self.name
         msg.phase = phase
         msg.armed = armed
         # Pendulum energy about its pivot, from the estimate (upright at rest: mp g lp).
@@ -236,8 +236,9 @@ class SphericalBalanceExperiment:
         msg.energy = float(0.5 * p.Jp * (w @ w) + p.mp * p.g * p.lp * math.cos(x[2])
                            * math.cos(x[3]))
         msg.energy_reference = float(p.mp * p.g * p.lp)
-        msg.rho = [float(v) for v in (x[2], x[3], x[6], x[7])]
-        msg.sigma = float(age) if math.isfinite(age) else -1.0
-        msg.head_speed = float(p.l * math.hypot(x[6], x[7]))
+        msg.x3, msg.x4, msg.x3_rate, msg.x4_rate = (float(v) for v in (x[2], x[3], x[6], x[7]))
+        msg.tip_delay = float(age) if math.isfinite(age) else -1.0
+        msg.tips_applied = int(tips)
+        msg.tip_speed = float(p.l * math.hypot(x[6], x[7]))
         msg.effort = [float(v) for v in u]
         self._status_pub.publish(msg)

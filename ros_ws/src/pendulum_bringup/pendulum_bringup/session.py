@@ -1,0 +1,345 @@
+"""One experiment session: the node processes, the graph they form, a goal, the summary.
+
+Modelled on nav2_simple_commander's ``BasicNavigator``: one object faces ROS (its own context,
+node and single-threaded executor, spun only from the calling thread) and offers the steps an
+experiment is made of, each failing fast with a readable reason: start the node processes with
+the parameter file (:class:`~pendulum_bringup.processes.NodeProcess`, the recorder last), wait
+for what matters in the graph (an action server, a named node's subscription, the recorder's
+``/recorder/status`` reporting its topics connected), send a goal and follow its feedback,
+collect the result, stop every process (the recorder last, so it records their end). The
+decisions are plain helpers in :mod:`pendulum_bringup.core.session`.
+
+An experiment is described by an :class:`Experiment` (which nodes, what to watch, how to drive
+it, which summary fields and figures); :func:`run_experiment` runs one end to end.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Callable, Iterable, Sequence
+import json
+import pathlib
+import sys
+import tempfile
+from typing import Any
+
+import rclpy
+from rclpy.action import ActionClient
+from rclpy.executors import SingleThreadedExecutor
+from std_msgs.msg import String
+
+from pendulum_bringup.core.session import (
+    Deadline,
+    NodeSpec,
+    progress_text,
+    recorder_missing,
+    write_summary,
+)
+from pendulum_bringup.processes import NodeProcess, start_processes, stop_processes
+
+
+class ExperimentSession:
+    """The ROS side of one experiment run; a context manager (exit stops everything).
+
+    Parameters
+    ----------
+    name : str
+        Experiment name (the node is ``experiment_<name>``).
+    nodes : sequence of NodeSpec
+        The node processes, started in order; with ``record`` the recorder comes last.
+    params_path : path-like
+        The parameter file every process gets.
+    clock : str
+        ``realtime`` or ``lockstep``, substituted for ``{clock}`` in node arguments.
+    record : path-like, optional
+        Record every topic into this ``.mcap`` (a fresh file).
+    timeout : float
+        Wall time for the whole session [s]; every wait fails once it is spent.
+    quiet : bool
+        No progress line.
+    log_dir : path-like, optional
+        Where the node logs go (default: a new temporary directory).
+    poll : float
+        Longest executor spin between checks of a wait [s].
+
+    Attributes
+    ----------
+    node : rclpy.node.Node
+    processes : list of NodeProcess
+    exit_codes : dict of str to int
+        Filled by :meth:`close`.
+    recorder_status : dict or None
+        The last ``/recorder/status`` (with ``record``).
+    """
+
+    def __init__(self, name: str, nodes: Sequence[NodeSpec], params_path: str | pathlib.Path,
+                 clock: str = 'realtime', record: str | pathlib.Path | None = None,
+                 timeout: float = 300.0, quiet: bool = False,
+                 log_dir: str | pathlib.Path | None = None, poll: float = 0.05):
+        self.name = name
+        self.params_path = pathlib.Path(params_path)
+        self.clock = clock
+        self.record = pathlib.Path(record) if record else None
+        self.quiet = quiet
+        self.poll = poll
+        self.deadline = Deadline(timeout)
+        self.log_dir = pathlib.Path(log_dir or tempfile.mkdtemp(prefix='pendulum-experiment-'))
+        self.specs = list(nodes)
+        self.processes: list[NodeProcess] = []
+        self.exit_codes: dict[str, int | None] = {}
+        self.recorder_status: dict | None = None
+        self._subscriptions = []
+        self._context = None
+        self._executor = None
+        self.node = None
+
+    # -- lifetime ----------------------------------------------------------------------------
+    def start(self) -> ExperimentSession:
+        """Start the node processes, then this session's own node."""
+        self.processes = start_processes(self.specs, self.params_path, self.clock,
+                                         self.log_dir, self.record)
+        try:
+            self._context = rclpy.Context()
+            rclpy.init(context=self._context)
+            self.node = rclpy.create_node(f'experiment_{self.name}', context=self._context)
+            self._executor = SingleThreadedExecutor(context=self._context)
+            self._executor.add_node(self.node)
+            if self.record is not None:
+                self.node.create_subscription(String, '/recorder/status', self._on_recorder, 10)
+        except BaseException:
+            self.close()
+            raise
+        return self
+
+    def close(self) -> dict[str, int | None]:
+        """Stop the processes in start order (the recorder last), then the own node.
+
+        Returns
+        -------
+        dict
+            Exit code of each process (SIGINT first, SIGKILL after 10 s).
+        """
+        if not self.exit_codes:
+            self.exit_codes = stop_processes(self.processes)
+        if self._context is not None:
+            if self._executor is not None:
+                self._executor.shutdown()
+            if self.node is not None:
+                self.node.destroy_node()
+            if self._context.ok():
+                rclpy.shutdown(context=self._context)
+            self._context = None
+        self.progress('')
+        return self.exit_codes
+
+    def __enter__(self) -> ExperimentSession:
+        return self.start()
+
+    def __exit__(self, *exc) -> bool:
+        self.close()
+        return False
+
+    # -- what the session watches ------------------------------------------------------------
+    def subscribe(self, msg_type: type, topic: str, callback: Callable[[Any], None], qos):
+        """A subscription of the session's node; :meth:`wait_for_own_subscriptions` waits for
+        it to be connected."""
+        sub = self.node.create_subscription(msg_type, topic, callback, qos)
+        self._subscriptions.append(sub)
+        return sub
+
+    def action_client(self, action_type: type, name: str) -> ActionClient:
+        return ActionClient(self.node, action_type, name)
+
+    def service_client(self, srv_type: type, name: str):
+        return self.node.create_client(srv_type, name)
+
+    def _on_recorder(self, msg: String) -> None:
+        try:
+            self.recorder_status = json.loads(msg.data)
+        except ValueError:
+            pass
+
+    # -- waiting -----------------------------------------------------------------------------
+    def wait_until(self, predicate: Callable[[], bool], what: str,
+                   poll: float | None = None) -> None:
+        """Spin until ``predicate()``.
+
+        Raises
+        ------
+        TimeoutError
+            When the session's wall time is spent.
+        RuntimeError
+            When a node process exited meanwhile (with the tail of its log).
+        """
+        poll = self.poll if poll is None else poll
+        while not predicate():
+            if self.deadline.expired():
+                raise TimeoutError(f'timed out waiting for {what}')
+            for p in self.processes:
+                if not p.alive():
+                    raise RuntimeError(f'node {p.name} exited ({p.process.returncode}) while '
+                                       f'waiting for {what}:\n{p.tail()}')
+            self._executor.spin_once(timeout_sec=poll)
+
+    def spin_for(self, count: int, poll: float | None = None) -> None:
+        """Spin ``count`` times (messages still on their way, e.g. the last statuses)."""
+        for _ in range(count):
+            self._executor.spin_once(timeout_sec=self.poll if poll is None else poll)
+
+    def wait_for_server(self, client, what: str) -> None:
+        """An action client's server, or a service client's service, is ready."""
+        ready = client.server_is_ready if isinstance(client, ActionClient) \
+            else client.service_is_ready
+        self.wait_until(ready, what)
+
+    def _endpoint_nodes(self, infos) -> set[str]:
+        return {info.node_name for info in infos}
+
+    def wait_for_subscribers(self, topic: str, nodes: Iterable[str]) -> None:
+        """The named nodes (their graph names) have subscribed to ``topic``."""
+        nodes = set(nodes)
+        self.wait_until(lambda: nodes <= self._endpoint_nodes(
+            self.node.get_subscriptions_info_by_topic(topic)),
+            f'{", ".join(sorted(nodes))} subscribed to {topic}')
+
+    def wait_for_publishers(self, topic: str, nodes: Iterable[str]) -> None:
+        """The named nodes publish ``topic``."""
+        nodes = set(nodes)
+        self.wait_until(lambda: nodes <= self._endpoint_nodes(
+            self.node.get_publishers_info_by_topic(topic)),
+            f'{", ".join(sorted(nodes))} publishing {topic}')
+
+    def wait_for_own_subscriptions(self, topics: Iterable[str] | None = None) -> None:
+        """The session's subscriptions (those on ``topics``, default all) are connected to a
+        publisher, so nothing published from now on is missed."""
+        wanted = [s for s in self._subscriptions
+                  if topics is None or s.topic_name in set(topics)]
+        self.wait_until(lambda: all(s.get_publisher_count() > 0 for s in wanted),
+                        f'publishers of {", ".join(s.topic_name for s in wanted)}')
+
+    def wait_for_recorder(self, matched: Iterable[str] = (), flowing: Iterable[str] = ()) -> None:
+        """The recorder reports ``matched`` topics connected and ``flowing`` ones written
+        (see :func:`pendulum_bringup.core.session.recorder_missing`); nothing without
+        ``record``."""
+        if self.record is None:
+            return
+        matched, flowing = list(matched), list(flowing)
+        self.wait_until(lambda: not recorder_missing(self.recorder_status, matched, flowing),
+                        'the recorder (' + ', '.join(
+                            recorder_missing(self.recorder_status, matched, flowing)
+                            or ['its status']) + ')')
+
+    # -- acting ------------------------------------------------------------------------------
+    def call(self, client, request, what: str):
+        """Call a service and wait for the response."""
+        future = client.call_async(request)
+        self.wait_until(future.done, what)
+        return future.result()
+
+    def run_goal(self, client: ActionClient, goal, what: str,
+                 show: Callable[[Any], str] | None = None):
+        """Send ``goal``, follow its feedback, return the result message.
+
+        Parameters
+        ----------
+        client : rclpy.action.ActionClient
+        goal
+            The goal message.
+        what : str
+            What the goal is, for errors.
+        show : callable, optional
+            ``show(feedback) -> str``, the progress line for the last feedback.
+
+        Raises
+        ------
+        RuntimeError
+            If the goal is rejected.
+        """
+        last = {}
+        send = client.send_goal_async(goal, feedback_callback=lambda f: last.update(
+            feedback=f.feedback))
+        self.wait_until(send.done, f'acceptance of {what}')
+        handle = send.result()
+        if not handle.accepted:
+            raise RuntimeError(f'the controller rejected {what}')
+        future = handle.get_result_async()
+
+        def done() -> bool:
+            if show is not None and last:
+                self.progress(show(last['feedback']))
+            return future.done()
+
+        self.wait_until(done, what)
+        return future.result().result
+
+    def progress(self, text: str) -> None:
+        """Overwrite the progress line on stderr (nothing when quiet)."""
+        if not self.quiet:
+            sys.stderr.write(progress_text(text))
+            sys.stderr.flush()
+
+
+class Experiment:
+    """What one experiment is: its nodes, what it watches, how it is driven, what it reports.
+
+    Subclasses set :attr:`name` and :attr:`nodes` and implement :meth:`attach`, :meth:`drive`
+    and :meth:`summary`; :meth:`figures` and :meth:`node_specs` are optional.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The ``experiment`` command line.
+    params : dict
+        The parsed parameter file.
+    """
+
+    name = ''
+    nodes: Sequence[NodeSpec] = ()
+
+    def __init__(self, args: argparse.Namespace, params: dict):
+        self.args = args
+        self.params = params
+
+    def node_specs(self) -> list[NodeSpec]:
+        """The node processes of this run (default: :attr:`nodes`)."""
+        return list(self.nodes)
+
+    def attach(self, session: ExperimentSession) -> None:
+        """Create the subscriptions and clients on the session's node."""
+        raise NotImplementedError
+
+    def drive(self, session: ExperimentSession) -> None:
+        """Wait for the graph, run the experiment, keep its result."""
+        raise NotImplementedError
+
+    def summary(self) -> dict:
+        """The experiment's summary fields (``success`` among them), after :meth:`drive`."""
+        raise NotImplementedError
+
+    def figures(self, out_dir: pathlib.Path) -> list[pathlib.Path]:
+        """Write the experiment's figures into ``out_dir``; return their paths."""
+        return []
+
+
+def run_experiment(experiment: Experiment, params_path: str | pathlib.Path) -> dict:
+    """Run ``experiment`` end to end; return the summary (also written with ``--summary``).
+
+    The processes are stopped whatever happens; a failure to come up or a dead node raises
+    (``RuntimeError``, ``TimeoutError``, ``FileNotFoundError``) after that.
+    """
+    args = experiment.args
+    session = ExperimentSession(experiment.name, experiment.node_specs(), params_path,
+                                clock=args.clock, record=args.record, timeout=args.timeout,
+                                quiet=args.quiet)
+    with session:
+        experiment.attach(session)
+        experiment.drive(session)
+    summary = {'experiment': experiment.name, 'clock_mode': args.clock, **experiment.summary(),
+               'node_exit_codes': session.exit_codes, 'logs': str(session.log_dir)}
+    if args.record:
+        summary['recording'] = str(args.record)
+    if args.figures:
+        summary['figures'] = [str(p) for p in experiment.figures(pathlib.Path(args.figures))]
+    if args.summary:
+        write_summary(args.summary, summary)
+    return summary
