@@ -8,6 +8,7 @@ recorder). The summary's ``hold_s`` is the result's ``hold_time``.
 
 from __future__ import annotations
 
+import argparse
 import math
 import pathlib
 
@@ -38,7 +39,7 @@ class DoubleExperiment(Experiment):
     name = 'double'
     nodes = NODES
 
-    def __init__(self, args, params):
+    def __init__(self, args: argparse.Namespace, params: dict):
         super().__init__(args, params)
         self.path = (getattr(args, 'path', None) or DEFAULT_PATH).upper()
 

@@ -17,6 +17,7 @@ recorder with ``--record``. Sequence:
 
 from __future__ import annotations
 
+import argparse
 import math
 import pathlib
 import threading
@@ -64,7 +65,7 @@ class SphericalData:
             self.q.append(tuple(msg.position[:4]))
             self.effort.append(tuple(msg.effort[:2]) if len(msg.effort) >= 2 else (0.0, 0.0))
 
-    def add_status(self, msg):
+    def add_status(self, msg) -> None:
         """Append a ``pendulum_msgs/SphericalBalanceStatus``: the estimate and the tip delay."""
         with self.lock:
             self.status_t.append(_t(msg.header.stamp))
@@ -104,12 +105,16 @@ def calibration_points(camera, params, n, half_width, rng):
 
 
 class SphericalExperiment(Experiment):
-    """Calibrate through ``/vision/calibrate``, bring the plant up, balance for ``balance_s``."""
+    """Calibrate through ``/vision/calibrate``, bring the plant up, balance for ``balance_s``.
+
+    The orchestrator's own settings come from the parameter file's ``orchestrator`` section
+    (:data:`ORCHESTRATOR_DEFAULTS`); the camera model from its ``camera`` section.
+    """
 
     name = 'spherical'
     nodes = NODES
 
-    def __init__(self, args, params):
+    def __init__(self, args: argparse.Namespace, params: dict):
         super().__init__(args, params)
         section = lambda name: params.get(name, {}).get('ros__parameters', {})  # noqa: E731
         self.orch = {**ORCHESTRATOR_DEFAULTS, **section('orchestrator')}
