@@ -148,9 +148,11 @@ class ExperimentSession:
         return sub
 
     def action_client(self, action_type: type, name: str) -> ActionClient:
+        """An action client of the session's node (see :meth:`run_goal`)."""
         return ActionClient(self.node, action_type, name)
 
     def service_client(self, srv_type: type, name: str):
+        """A service client of the session's node (see :meth:`call`)."""
         return self.node.create_client(srv_type, name)
 
     def _on_recorder(self, msg: String) -> None:
@@ -224,10 +226,13 @@ class ExperimentSession:
         if self.record is None:
             return
         matched, flowing = list(matched), list(flowing)
-        self.wait_until(lambda: not recorder_missing(self.recorder_status, matched, flowing),
-                        'the recorder (' + ', '.join(
-                            recorder_missing(self.recorder_status, matched, flowing)
-                            or ['its status']) + ')')
+        try:
+            self.wait_until(lambda: not recorder_missing(self.recorder_status, matched,
+                                                         flowing), 'the recorder')
+        except TimeoutError:
+            missing = recorder_missing(self.recorder_status, matched, flowing)
+            raise TimeoutError('timed out waiting for the recorder, still without: '
+                               + ', '.join(missing)) from None
 
     # -- acting ------------------------------------------------------------------------------
     def call(self, client, request, what: str):

@@ -54,7 +54,7 @@ class SphericalData:
     def __init__(self):
         self.lock = threading.Lock()
         self.t, self.q, self.effort = [], [], []
-        self.status_t, self.rho, self.phase, self.tip_age = [], [], [], []
+        self.status_t, self.estimate, self.phase, self.tip_age = [], [], [], []
         self.tip_t, self.tip_xy = [], []
 
     def add_state(self, msg):
@@ -69,7 +69,7 @@ class SphericalData:
         """Append a ``pendulum_msgs/SphericalBalanceStatus``: the estimate and the tip delay."""
         with self.lock:
             self.status_t.append(_t(msg.header.stamp))
-            self.rho.append((msg.x3, msg.x4, msg.x3_rate, msg.x4_rate))
+            self.estimate.append((msg.x3, msg.x4, msg.x3_rate, msg.x4_rate))
             self.phase.append(msg.phase)
             self.tip_age.append(msg.tip_delay)
 
@@ -185,9 +185,9 @@ class SphericalExperiment(Experiment):
             t = data.last_time()
             phase = data.phase_now()
             with data.lock:
-                rho = data.rho[-1] if data.rho else (0.0, 0.0)
+                x = data.estimate[-1] if data.estimate else (0.0, 0.0)
             session.progress(f'spherical [{clock}] t={t:6.2f}/{balance_s:.0f} s  '
-                             f'phase={phase:<10} x3={rho[0]:+.4f} x4={rho[1]:+.4f} rad')
+                             f'phase={phase:<10} x3={x[0]:+.4f} x4={x[1]:+.4f} rad')
             return t >= balance_s or phase == 'fallen'
 
         session.wait_until(balanced, 'the balance')
@@ -235,7 +235,7 @@ def analyse(data, settle_s):
         t = np.array(data.t)
         q = np.array(data.q).reshape(-1, 4)
         st = np.array(data.status_t)
-        rho = np.array(data.rho).reshape(-1, 4)
+        xhat = np.array(data.estimate).reshape(-1, 4)
         phase = list(data.phase)
         age = np.array(data.tip_age)
     out = {}
@@ -267,8 +267,8 @@ def analyse(data, settle_s):
         idx = np.searchsorted(t, st)
         ok = (idx < len(t)) & (np.abs(t[np.minimum(idx, len(t) - 1)] - st) < 1e-6)
         if ok.any():
-            err = rho[ok, :2] - dev[idx[ok]]
-            est = (st[ok] - t0, rho[ok, :2])
+            err = xhat[ok, :2] - dev[idx[ok]]
+            est = (st[ok] - t0, xhat[ok, :2])
             late = st[ok] - t0 >= settle_s
             if late.any():
                 out['steady_estimator_error_rad'] = {

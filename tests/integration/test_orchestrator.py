@@ -1,0 +1,48 @@
+"""``experiment golf|double`` end to end: node processes, the session's waits, goal, summary.
+
+The orchestrator runs in-process (its ``main``) on a ROS domain of the test's own, which the
+node processes it starts inherit.
+"""
+
+import json
+
+from pendulum_bag.core.reader import BagReader
+from pendulum_bringup.experiment import main
+import pytest
+
+
+@pytest.fixture
+def own_domain(private_ros_domain, monkeypatch):
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(private_ros_domain))
+    return private_ros_domain
+
+
+@pytest.mark.slow
+def test_golf_recorded_with_figures(own_domain, tmp_path, capsys):
+    bag, figures, summary = tmp_path / 'golf.mcap', tmp_path / 'fig', tmp_path / 'golf.json'
+    code = main(['golf', '--clock', 'lockstep', '--record', str(bag), '--figures', str(figures),
+                 '--summary', str(summary), '--quiet', '--timeout', '900'])
+    s = json.loads(summary.read_text())
+    assert code == 0, s
+    assert s['success'] and s['node_exit_codes'] == {'plant': 0, 'controller': 0, 'recorder': 0}
+    assert abs(s['base_error_at_impact_rad']) < 0.05
+    assert {'accelerate', 'approach', 'impact'} <= set(s['phase_times_s'])
+    assert s['samples']['controller_status'] > 100
+    assert s['figures_from'] == str(bag) and len(s['figures']) == 5
+    # The recorder was ready before the swing: the bag has the whole status stream, typed.
+    statuses = [v for m, v in BagReader(bag).decoded(topics=['/controller/status'])]
+    assert len(statuses) >= s['samples']['controller_status']
+    assert statuses[0].phase == 'accelerate' and hasattr(statuses[0], 'rho1')
+    assert json.loads(capsys.readouterr().out) == s
+
+
+@pytest.mark.slow
+def test_double_hold_time_comes_from_the_result(own_domain, tmp_path):
+    summary = tmp_path / 'double.json'
+    code = main(['double', '--clock', 'lockstep', '--path', 'DD-UD', '--summary', str(summary),
+                 '--quiet', '--timeout', '900'])
+    s = json.loads(summary.read_text())
+    assert code == 0, s
+    assert s['path_taken'] == '11' and s['final_phase'] == 'stabilize_UD'
+    assert s['hold_s'] >= 5.0 and f'held {s["hold_s"]:.2f} s' in s['message']
+    assert [ph for _, ph in s['phase_entries']] == ['swing_up', 'stabilize_UD']
