@@ -1,9 +1,11 @@
 """Golf-swing phase state machine for the rotary pendulum (Iwashiro, Furuta, Astrom, Sec. 3-4).
 
-Phases and guards (``transitions`` logs each as ``(t, from, to, reason)``)::
+Phases and guards, declared in :data:`TRANSITIONS` and checked on every move by a
+:class:`~pendulum_control.core.phases.PhaseMachine` (``transitions`` logs each as
+``(t, from, to, reason)``)::
 
     idle --start()--> accelerate --E >= E_ref - tol--> approach --base enters window--> impact
-    impact --notify_impact()--> follow_through --settled for settle_time--> done
+    approach, impact --notify_impact()--> follow_through --settled for settle_time--> done
     any active phase --abort() / timeout / ball at risk / missed--> aborted
 
 accelerate
@@ -27,7 +29,8 @@ approach
 impact
     Same law as approach; entered when the base enters the contact window. ``notify_impact``
     (the plant's contact sensor, the paper's photo sensor) ends it. Leaving the window or
-    passing the planned passage without contact aborts ("missed").
+    passing the planned passage by :data:`MISSED_PASSAGE_TURN` of a revolution without contact
+    aborts ("missed").
 follow_through
     No position reference: ``f = sat_alpha(brake_gain cos(theta1) theta1' - omega0 follow_kd
     theta0')``. The first term is a continuous energy brake (``dE/dt = -m1 L0 l1 brake_gain
@@ -58,6 +61,7 @@ from pendulum_sim.core import furuta
 from pendulum_control.core import energy as energy_law
 from pendulum_control.core import pfl
 from pendulum_control.core import regulation as reg
+from pendulum_control.core.phases import PhaseMachine, Transition
 
 
 def wrap(a):
@@ -317,6 +321,28 @@ class _Profile:
         return self.D - 0.5 * self.a * r * r, self.a * r, -self.a
 
 
+# The swing's phases and the moves between them; every phase but done and aborted may also
+# abort (the PhaseMachine adds those moves).
+TRANSITIONS = {
+    'idle': ('accelerate',),
+    'accelerate': ('approach',),
+    # The base may enter the window and the head meet the ball within one period, before the
+    # machine has read a state in the window: approach -> follow_through directly.
+    'approach': ('impact', 'follow_through'),
+    'impact': ('follow_through',),
+    'follow_through': ('done',),
+}
+
+# A planned passage counts as missed once the pendulum is this fraction of a revolution past it
+# without a contact: the contact sensor reports within the period of the crossing, so a quarter
+# turn is well past any prediction error of the time to go and still short of the next passage.
+MISSED_PASSAGE_TURN = 0.25
+
+# Floor of |theta1'| [rad/s] where a time is a turn divided by the rate: the pendulum stops
+# only at the top of a swing, and the guards there must not divide by zero.
+MIN_RATE = 1e-6
+
+
 class GolfSwing:
     """The golf-swing phase state machine (see module docstring).
 
@@ -325,23 +351,26 @@ class GolfSwing:
     model : FurutaParams
         Controller's model of the plant.
     config : GolfConfig
+
+    Attributes
+    ----------
+    fsm : PhaseMachine
+        The declared phases (:data:`TRANSITIONS`), the current one and the log of moves.
+    impacts : list of tuple
+        Every contact notified: ``(t, pre_state, post_state, phase at the contact)``.
+    time_to_go : float
+        Predicted time to the planned passage in approach/impact [s] (``inf`` before).
     """
 
-    PHASES = ('idle', 'accelerate', 'approach', 'impact', 'follow_through', 'done', 'aborted')
-
-    def __init__(self, model, config):
+    def __init__(self, model: furuta.FurutaParams, config: GolfConfig) -> None:
         self.model = model
         self.config = config
         self.gains = config.gains
         self.scaling = reg.Scaling.from_model(model)
         self.E_ref = furuta.pendulum_energy_at_speed(config.target_speed, model)
         self.E_rest = furuta.pendulum_energy(furuta.default_initial_state(), model)
-        self.transitions = []
-        self.phase_times = {}
-        self.impacts = []
-        self.abort_reason = None
-        self._phase = 'idle'
-        self._phase_t = 0.0
+        self.fsm = PhaseMachine('golf', TRANSITIONS, 'idle', final=('done',))
+        self.impacts: list[tuple[float, np.ndarray, np.ndarray, str]] = []
         self._effort = 0.0
         self._x = None
         self._rho = (0.0, 0.0, 0.0)
@@ -361,46 +390,64 @@ class GolfSwing:
 
     # ------------------------------------------------------------------ bookkeeping
     @property
-    def phase(self):
+    def phase(self) -> str:
         """Current phase name."""
-        return self._phase
+        return self.fsm.phase
 
-    def _enter(self, t, to, reason):
-        self.transitions.append((float(t), self._phase, to, reason))
-        self._phase = to
-        self._phase_t = float(t)
-        self.phase_times[to] = float(t)
+    @property
+    def transitions(self) -> list[Transition]:
+        """The log of moves, ``(t, from, to, reason)`` each."""
+        return self.fsm.log
 
-    def start(self, t):
+    @property
+    def phase_times(self) -> dict[str, float]:
+        """Time each phase was (last) entered [s]; ``idle`` is the start's time."""
+        return self.fsm.phase_times
+
+    @property
+    def abort_reason(self) -> str | None:
+        """Why the swing aborted (None unless it did)."""
+        return self.fsm.abort_reason
+
+    @property
+    def finished(self) -> bool:
+        """In done or aborted."""
+        return self.fsm.finished
+
+    def start(self, t: float) -> None:
         """idle -> accelerate (ignored in any other phase)."""
-        if self._phase != 'idle':
+        if self.phase != 'idle':
             return
-        self.phase_times['idle'] = self.phase_times.get('idle', float(t))
-        self._enter(t, 'accelerate', 'start')
+        self.phase_times.setdefault('idle', float(t))
+        self.fsm.enter(t, 'accelerate', 'start')
 
-    def abort(self, t, reason):
-        """Go to aborted from any phase but done/aborted; the command becomes 0."""
-        if self._phase in ('done', 'aborted'):
-            return
-        self.abort_reason = reason
-        self._enter(t, 'aborted', reason)
+    def abort(self, t: float, reason: str) -> bool:
+        """Go to aborted from any phase but done/aborted; the command becomes 0.
 
-    def notify_impact(self, t, pre_state, post_state):
+        Returns
+        -------
+        bool
+            False (nothing logged) when the swing had already finished.
+        """
+        return self.fsm.abort(t, reason)
+
+    def notify_impact(self, t: float, pre_state, post_state) -> None:
         """The plant's contact sensor fired: impact/approach -> follow_through.
 
-        A contact in any other active phase means the ball was touched out of turn: abort.
+        A contact in accelerate means the ball was touched out of turn: abort. Contacts in
+        the other phases are only logged in :attr:`impacts`.
         """
         pre = np.asarray(pre_state, dtype=float)
         post = np.asarray(post_state, dtype=float)
-        self.impacts.append((float(t), pre.copy(), post.copy(), self._phase))
-        if self._phase in ('approach', 'impact'):
+        self.impacts.append((float(t), pre.copy(), post.copy(), self.phase))
+        if self.phase in ('approach', 'impact'):
             err = wrap(pre[0] - self.config.ball_position)
             within = abs(err) <= self.config.impact_tolerance
-            self._enter(t, 'follow_through',
-                        f'impact, base error {err:+.4f} rad '
-                        f'({"within" if within else "outside"} tolerance)')
-            self._start_follow_through(post)
-        elif self._phase in ('accelerate',):
+            self.fsm.enter(t, 'follow_through',
+                           f'impact, base error {err:+.4f} rad '
+                           f'({"within" if within else "outside"} tolerance)')
+            self._start_follow_through()
+        elif self.phase == 'accelerate':
             self.abort(t, 'ball touched before approach')
 
     # ------------------------------------------------------------------ helpers
@@ -458,7 +505,7 @@ class GolfSwing:
             T = time_to_angle(x[1], x[3], delta, self.scaling.omega0)
         else:
             # Past the planned passage: negative time, so the profile keeps cruising.
-            T = delta / max(abs(x[3]), 1e-6)
+            T = delta / max(abs(x[3]), MIN_RATE)
         self.time_to_go = T
         dist, ddist, dddist = self._profile.at(T)
         r = self._ball_unw - self._dir * dist
@@ -467,7 +514,8 @@ class GolfSwing:
         self._ref = (r, rd, rdd)
         return rdd + self._regulated_accel(x, self.E_ref, x[0] - r, x[2] - rd)
 
-    def _start_follow_through(self, x):
+    def _start_follow_through(self) -> None:
+        # The settle timer starts afresh: the impact itself is far from settled.
         self._settled_since = None
 
     def _follow_through_accel(self, x, E):
@@ -489,7 +537,7 @@ class GolfSwing:
         return energy_law.sat(f_brake + f_base, cfg.alpha)
 
     # ------------------------------------------------------------------ the step
-    def step(self, t, x):
+    def step(self, t: float, x) -> float:
         """Run the guards of the current phase, then its law.
 
         Parameters
@@ -510,7 +558,7 @@ class GolfSwing:
         self._unwrap_theta1(float(x[1]))
         E = furuta.pendulum_energy(x, self.model)
         self._guards(t, x, E)
-        ph = self._phase
+        ph = self.phase
         if ph == 'accelerate':
             park = cfg.ball_position + cfg.park_offset
             self._E_target = self.E_ref
@@ -541,26 +589,27 @@ class GolfSwing:
 
     def _guards(self, t, x, E):
         cfg = self.config
-        ph = self._phase
-        elapsed = t - self._phase_t
+        ph = self.phase
+        elapsed = self.fsm.elapsed(t)
         dist = abs(self._base_distance(x))
         if ph == 'accelerate':
             if dist < cfg.contact_window + cfg.park_margin:
                 self.abort(t, f'ball at risk: base {dist:.3f} rad from the ball in accelerate')
             elif E >= self.E_ref - cfg.energy_tolerance * (self.E_ref - self.E_rest):
-                self._enter(t, 'approach', f'energy reached ({E:.2f} J)')
+                self.fsm.enter(t, 'approach', f'energy reached ({E:.2f} J)')
                 self._plan_approach(x)
             elif elapsed > cfg.accelerate_timeout:
                 self.abort(t, 'accelerate timeout')
         elif ph == 'approach':
             if dist < cfg.contact_window:
-                self._enter(t, 'impact', f'base in contact window ({dist:.3f} rad)')
+                self.fsm.enter(t, 'impact', f'base in contact window ({dist:.3f} rad)')
             elif elapsed > cfg.approach_timeout:
                 self.abort(t, 'approach timeout')
         elif ph == 'impact':
             if dist >= cfg.contact_window:
                 self.abort(t, 'missed: base left the contact window without contact')
-            elif self.time_to_go < -0.25 * 2.0 * math.pi / max(abs(x[3]), 1e-6):
+            elif self.time_to_go < (-MISSED_PASSAGE_TURN * 2.0 * math.pi
+                                    / max(abs(x[3]), MIN_RATE)):
                 self.abort(t, 'missed: planned passage went by without contact')
         elif ph == 'follow_through':
             settled = (
@@ -575,11 +624,11 @@ class GolfSwing:
                 self._settled_since = t
             if self._settled_since is not None and t - self._settled_since >= cfg.settle_time:
                 self._hold = float(x[0])
-                self._enter(t, 'done', 'settled')
+                self.fsm.enter(t, 'done', 'settled')
             elif elapsed > cfg.follow_through_timeout:
                 self.abort(t, 'follow-through timeout')
 
-    def status(self):
+    def status(self) -> dict:
         """Quantities for the status topic.
 
         Returns
@@ -591,7 +640,7 @@ class GolfSwing:
         """
         x = self._x
         return {
-            'phase': self._phase,
+            'phase': self.phase,
             'energy': float('nan') if x is None else furuta.pendulum_energy(x, self.model),
             'energy_reference': float(self._E_target),
             'rho': tuple(float(r) for r in self._rho),
