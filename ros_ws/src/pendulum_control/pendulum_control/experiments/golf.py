@@ -23,8 +23,8 @@ from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.task import Future
 from sensor_msgs.msg import JointState
 
-from pendulum_control.core.continuity import StateContinuity
-from pendulum_control.core.golf import GolfConfig, GolfSwing
+from pendulum_control.core.golf import GolfConfig
+from pendulum_control.core.golf_control import GolfController, Impact
 
 PARAMETERS = [
     ParameterSpec('parameter_set', '', "Controller's nominal model parameter set ('' = default)",
@@ -37,7 +37,12 @@ PARAMETERS = [
 
 
 class GolfExperiment:
-    """ROS wiring of :class:`pendulum_control.core.golf.GolfSwing` on the controller node."""
+    """ROS wiring of :class:`pendulum_control.core.golf_control.GolfController` on the node.
+
+    The controller decides every answer, its order against impacts and the finish rule (the
+    offline loop runs the same object); this class keeps the transport: the inline taker,
+    publishing, the lock, feedback and the action.
+    """
 
     name = 'golf'
 
@@ -51,15 +56,11 @@ class GolfExperiment:
         self.node.add_on_set_parameters_callback(self._on_set_parameters)
 
         self._lock = threading.Lock()
-        self.machine = GolfSwing(self.model, self.config)
+        self.controller = GolfController(self.model, self.config)
         self.armed = False
-        self._t0 = None               # plant time of the swing's start [s]
         self._last_state_t = None
-        self._impact_msg = None
-        self._impact_t = None
         self._n_states = 0
         self._done = None             # rclpy Future completed when the swing is over
-        self._continuity = StateContinuity()
         self._goal = None             # the active action goal handle
         self._last_feedback_t = -1.0
 
@@ -109,15 +110,33 @@ class GolfExperiment:
         return result
 
     # -- the experiment ----------------------------------------------------------
+    @property
+    def machine(self):
+        """The swing's phase machine (:class:`~pendulum_control.core.golf.GolfSwing`)."""
+        return self.controller.swing
+
+    # The swing's time origin and its impact, as the result reports them.
+    @property
+    def _t0(self):
+        return self.controller.t0
+
+    @property
+    def _impact_t(self):
+        impact = self.controller.impact
+        return None if impact is None else impact.t
+
+    @property
+    def _impact_msg(self):
+        impact = self.controller.impact
+        return None if impact is None else impact.source
+
     def _arm(self, config):
         with self._lock:
             self.config = config
-            self.machine = GolfSwing(self.model, config)
-            self._t0 = None
-            self._impact_msg = None
-            self._impact_t = None
+            self.controller = GolfController(
+                self.model, config,
+                result_after_impact=self.node.get_parameter('result_after_impact').value)
             self._done = Future()
-            self._continuity.reset()
             self.armed = True
         self.node.get_logger().info(
             f'swing armed: target {config.target_speed:.2f} rad/s, ball at '
@@ -127,12 +146,11 @@ class GolfExperiment:
         # The control path. Against a real-time plant, after answering a state it takes the
         # next ones itself from a private wait set on joint_states and golf/impact (impacts
         # first, as the executor would order them), instead of going back to the executor,
-        # whose wait-set rebuild costs more than the control law (issue 8,
-        # docs/benchmarks.md). It returns to the executor when the swing's result is due,
-        # after 0.1 s (goals, cancels and parameter changes wait at most that long), or when
-        # no state came for 20 ms. Against a lockstep plant (it publishes /clock) every state
-        # goes through the executor, which also serves this node's other subscriptions in
-        # step with the plant.
+        # whose wait-set rebuild costs more than the control law (docs/benchmarks.md). It
+        # returns to the executor when the swing's result is due, after 0.1 s (goals, cancels
+        # and parameter changes wait at most that long), or when no state came for 20 ms.
+        # Against a lockstep plant (it publishes /clock) every state goes through the
+        # executor, which also serves this node's other subscriptions in step with the plant.
         import time
         node = self.node
         now_ns = time.perf_counter_ns()
@@ -158,34 +176,21 @@ class GolfExperiment:
                 return
             stamp = msg.header.stamp
             t = stamp.sec + stamp.nanosec * 1e-9
-            x = (msg.position[0], msg.position[1], msg.velocity[0], msg.velocity[1])
             with self._lock:
                 self._last_state_t = t
                 if not self.armed:
                     return
-                kind, broken = self._continuity.classify(t, msg.position, msg.velocity)
-                if broken:
-                    self._disarm(t, f'plant state stream broken: {broken}')
+                controller = self.controller
+                controller.result_after_impact = result_after  # may change at run time
+                answer = controller.answer(t, msg.position, msg.velocity)
+                if answer.broken:
+                    self._disarm(t, f'plant state stream broken: {answer.broken}')
                     return
-                repeat = kind == 'repeat'
-                if repeat:
-                    # A lockstep plant re-offering a state our answer has not reached yet:
-                    # the same answer again, the law not stepped twice.
-                    effort = cmd.effort[0] if cmd.effort else 0.0
-                else:
-                    if self._t0 is None:
-                        self._t0 = t
-                        self.machine.start(0.0)
-                    effort = self.machine.step(t - self._t0, x)
-                    if not math.isfinite(effort):
-                        self.machine.abort(t - self._t0, 'non-finite effort')
-                        effort = 0.0
-                phase = self.machine.phase
             cmd.header.stamp = clock.now().to_msg()
             cmd.state_stamp = stamp
-            cmd.effort = [float(effort)]
+            cmd.effort = [float(answer.effort[0])]
             self._cmd_pub.publish(cmd)
-            if repeat:
+            if answer.repeat:
                 return
             self._n_states += 1
             if self._n_states % decimation == 0:
@@ -193,8 +198,7 @@ class GolfExperiment:
             if self._goal is not None and t - self._last_feedback_t >= 0.1:
                 self._last_feedback_t = t
                 self._publish_feedback()
-            if phase in ('done', 'aborted') or (
-                    self._impact_t is not None and t - self._impact_t >= result_after):
+            if answer.finished:
                 due = self._done is not None and not self._done.done()
                 self._finish()
                 if due:
@@ -216,8 +220,8 @@ class GolfExperiment:
     def _disarm(self, t, reason):
         # Lock held. No more commands: the plant's watchdog zeroes the effort.
         self.armed = False
-        if self._t0 is not None:
-            self.machine.abort(t - self._t0, reason)
+        if self.controller.t0 is not None:
+            self.controller.abort(reason, t)
         self.node.get_logger().error(f'disarmed: {reason}; send a new goal to re-arm')
         self._finish()
 
@@ -236,12 +240,10 @@ class GolfExperiment:
 
     def _on_impact(self, msg):
         with self._lock:
-            if not self.armed or self._t0 is None:
+            if not self.armed:
                 return
             t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-            self._impact_msg = msg
-            self._impact_t = t
-            self.machine.notify_impact(t - self._t0, msg.pre_state, msg.post_state)
+            self.controller.notify(Impact(t, tuple(msg.pre_state), tuple(msg.post_state), msg))
 
     def _publish_status(self, stamp):
         with self._lock:
@@ -271,7 +273,7 @@ class GolfExperiment:
 
     def _on_cancel(self, handle):
         with self._lock:
-            self.machine.abort(self._elapsed(), 'cancelled')
+            self.controller.abort('cancelled')
         self._finish()
         return CancelResponse.ACCEPT
 
@@ -298,11 +300,6 @@ class GolfExperiment:
         else:
             handle.abort()
         return result
-
-    def _elapsed(self):
-        if self._t0 is None or self._last_state_t is None:
-            return 0.0
-        return self._last_state_t - self._t0
 
     def _result(self):
         with self._lock:
