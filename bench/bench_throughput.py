@@ -6,7 +6,9 @@ Usage: python bench/bench_throughput.py [--sim-seconds 7] [--batch 20000] [--out
   with config/golf.yaml on a private domain; simulated seconds per wall second from the plant's
   ``~/status`` tick counter, from the first tick until ``--sim-seconds`` of plant time (the
   swing to the impact at ~6.3 s). Baseline in the same run: the same closed loop without ROS
-  (``pendulum_control.core.golf_sim.simulate_golf``, one process).
+  (``pendulum_control.core.golf_sim.simulate_golf``, one process: the loop the nodes share,
+  ``core.loop.run_closed_loop`` with the plant node's ``SimulatedPlant`` and ball and the
+  controller node's ``GolfController``).
 * core: pendulum-steps (one RK4 step of one pendulum) per second of the numpy model as written
   (``integrate.rk4_step(furuta.dynamics)``, the baseline), of the scalar form the plant uses, and
   of the vectorised batch (``core/batch.py``) in one process and in one process per core.

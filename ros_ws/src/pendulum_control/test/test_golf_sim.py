@@ -1,4 +1,4 @@
-"""Full offline golf shots (the paper's three steps) on the rotary model."""
+"""Full offline golf shots (the paper's three steps) on the rotary model, on the nodes' loop."""
 
 
 import numpy as np
@@ -33,6 +33,28 @@ def run(request):
 def test_impact_happens(run):
     assert run.impact_time is not None
     assert run.phase_entry('follow_through') == pytest.approx(run.impact_time)
+
+
+def test_the_impact_is_applied_at_the_contact_as_the_plant_node_does(run):
+    """The head meets the ball at the bottom; the state read after that period is the
+    post-impact state at the contact, stamped with the end of the period."""
+    assert abs(wrap(run.impact_pre[1] - np.pi)) < 1e-9
+    k = int(np.searchsorted(run.t, run.impact_time))
+    assert run.t[k] == run.impact_time
+    np.testing.assert_array_equal(run.x[k], run.impact_post)
+    assert run.impact_post[1] == run.impact_pre[1]
+
+
+def test_the_default_shot_is_the_lockstep_node_shot():
+    """Impact 6.27 s with the pre-impact rates of a lockstep ROS run of the default shot (the
+    base angle there is 2 pi further: the plant node starts at +pi, this default at -pi)."""
+    pytest.importorskip('pendulum_sim.core.impact')
+    r = simulate_golf(P, CFG, t_max=7.0)
+    assert r.impact_time == pytest.approx(6.27)
+    np.testing.assert_allclose(r.impact_pre[2:], [4.04082177403702, -34.6007971594522],
+                               rtol=1e-12)
+    np.testing.assert_allclose(r.impact_post[2:], [4.397065418578846, -22.647240151872282],
+                               rtol=1e-12)
 
 
 def test_base_at_ball_at_impact(run):

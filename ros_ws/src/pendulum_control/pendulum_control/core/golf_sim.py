@@ -1,20 +1,26 @@
-"""Offline closed-loop golf shot: the state machine of :mod:`golf` on the rotary model.
+"""Offline closed-loop golf shot: the nodes' loop without the transport.
 
-The plant is :func:`pendulum_sim.core.furuta.dynamics` advanced by RK4 over each control period
-with the torque held (zero-order hold), as the plant node does. The ball is touched when the
-head passes the bottom (``theta1 = pi`` mod 2 pi) while the base is within the contact window of
-the ball; the first touch calls ``impact_fn`` to jump the state and tells the machine (the
-paper's photo sensor). Later passages find no ball.
+:func:`simulate_golf` runs :func:`~pendulum_control.core.loop.run_closed_loop` with the plant
+node's :class:`~pendulum_sim.core.hardware.SimulatedPlant` (no imperfections), the controller
+node's :class:`~pendulum_control.core.golf_control.GolfController` and the plant node's ball
+(:class:`~pendulum_control.core.golf_control.BallSensor` over
+:class:`~pendulum_sim.core.ball_station.BallStation`): the contact is found between the states
+before and after each period, the state jumps to the post-impact state at the contact, and the
+machine learns of it before it answers the next reading, as in a lockstep ROS run. Later passages
+find no ball.
 """
 
 from dataclasses import dataclass, field
-import math
 
 import numpy as np
 from pendulum_sim.core import furuta
-from pendulum_sim.core.integrate import rk4_step
+from pendulum_sim.core.ball_station import BallStation
+from pendulum_sim.core.contact import crossing_fraction
+from pendulum_sim.core.hardware import SimulatedPlant
 
-from pendulum_control.core.golf import GolfSwing, wrap
+from pendulum_control.core.golf import GolfConfig, GolfSwing, wrap
+from pendulum_control.core.golf_control import BallSensor, GolfController
+from pendulum_control.core.loop import LoopResult, run_closed_loop
 
 
 @dataclass
@@ -24,7 +30,7 @@ class GolfRun:
     Attributes
     ----------
     t : ndarray, shape (N,)
-        Sample times [s].
+        Reading times [s].
     x : ndarray, shape (N, 4)
         States at ``t`` (after the impact jump where one occurred in the preceding period).
     u : ndarray, shape (N,)
@@ -34,15 +40,18 @@ class GolfRun:
     status : list of dict
         ``GolfSwing.status()`` after each step.
     passages : list of tuple
-        Every bottom passage ``(t, base error to the ball [rad], phase)``.
+        Every bottom passage ``(t, base error to the ball [rad], phase)``, ``t`` the end of the
+        period in which the head passed.
     impact_time : float or None
-        Time of the contact [s].
+        Time of the contact [s] (the end of its period, as the plant node stamps it).
     impact_pre, impact_post : ndarray or None
-        State just before and after the impact.
+        State at the contact, just before and after the impulse.
     impact_result : object or None
         What ``impact_fn`` returned, when it returned more than a state.
     machine : GolfSwing
         The machine, with its transitions log.
+    loop : LoopResult or None
+        How the loop ended.
     """
 
     t: np.ndarray
@@ -51,57 +60,54 @@ class GolfRun:
     phase: list
     status: list
     passages: list = field(default_factory=list)
-    impact_time: float = None
-    impact_pre: np.ndarray = None
-    impact_post: np.ndarray = None
+    impact_time: float | None = None
+    impact_pre: np.ndarray | None = None
+    impact_post: np.ndarray | None = None
     impact_result: object = None
-    machine: GolfSwing = None
+    machine: GolfSwing | None = None
+    loop: LoopResult | None = None
 
     @property
-    def peak_effort(self):
+    def peak_effort(self) -> float:
         """Largest ``|u|`` [N m]."""
         return float(np.max(np.abs(self.u))) if self.u.size else 0.0
 
-    def phase_entry(self, name):
+    def phase_entry(self, name: str) -> float | None:
         """Time the machine entered phase ``name`` (None if never)."""
         return self.machine.phase_times.get(name)
 
 
-def _default_impact_fn(model):
-    try:
-        from pendulum_sim.core.impact import apply_impact
-    except ImportError as exc:  # the impact model lives in another module of the stack
-        raise ValueError('impact_fn is required: pendulum_sim.core.impact is not available') \
-            from exc
-    return lambda x_pre: apply_impact(x_pre, model)
+class PassageLog:
+    """A loop sensor that logs every bottom passage of the head (``theta1 = pi`` mod 2 pi).
+
+    It observes the state at the end of each period before the ball does (so before a contact's
+    jump) and reports no events. The crossing rule is the ball's contact switch's.
+
+    Parameters
+    ----------
+    ball_position : float
+        Base angle of the ball [rad]; each passage logs the base's error to it.
+    phase : callable
+        ``phase() -> str``, the controller's phase to log with a passage.
+    """
+
+    def __init__(self, ball_position: float, phase) -> None:
+        self.ball_position = float(ball_position)
+        self.phase = phase
+        self.passages: list[tuple[float, float, str]] = []
+
+    def observe(self, plant, tick: int, previous) -> tuple:
+        """Log a passage during the period that ended; no events."""
+        if previous is not None and crossing_fraction(float(previous[1][1]),
+                                                      float(plant.x[1])) is not None:
+            self.passages.append((plant.t, wrap(plant.x[0] - self.ball_position), self.phase()))
+        return ()
 
 
-def _passed_bottom(x_prev, x_new):
-    a = wrap(x_prev[1] - math.pi)
-    b = wrap(x_new[1] - math.pi)
-    # A sign change of the wrapped offset, excluding the wrap-around at the top.
-    return (a < 0.0 <= b or b < 0.0 <= a) and abs(a - b) < math.pi
-
-
-def _make_contact_check(config):
-    try:
-        from pendulum_sim.core.contact import ContactDetector
-    except ImportError:
-        ContactDetector = None
-    if ContactDetector is not None:
-        det = ContactDetector(ball_position=config.ball_position, window=config.contact_window)
-        return det.check
-
-    def check(x_prev, x_new):
-        return _passed_bottom(x_prev, x_new) and (
-            abs(wrap(x_new[0] - config.ball_position)) < config.contact_window
-        )
-
-    return check
-
-
-def simulate_golf(model, config, dt=0.0015, t_max=12.0, impact_fn=None, x0=None,
-                  stop_when_done=True, max_effort=None, plant=None):
+def simulate_golf(model: furuta.FurutaParams, config: GolfConfig, dt: float = 0.0015,
+                  t_max: float = 12.0, impact_fn=None, x0=None, stop_when_done: bool = True,
+                  max_effort: float | None = None,
+                  plant: furuta.FurutaParams | None = None) -> GolfRun:
     """Run a golf shot offline.
 
     Parameters
@@ -114,8 +120,9 @@ def simulate_golf(model, config, dt=0.0015, t_max=12.0, impact_fn=None, x0=None,
     t_max : float, optional
         Simulated time limit [s].
     impact_fn : callable, optional
-        ``impact_fn(x_pre) -> x_post`` (or an object with ``post_state``). Default:
-        :func:`pendulum_sim.core.impact.apply_impact` on ``model``.
+        ``impact_fn(x_pre) -> x_post`` (or an object with ``post_state``) in place of the ball
+        station's impact model (:func:`pendulum_sim.core.impact.apply_impact` on the plant's
+        parameters, with the default loft).
     x0 : array_like, optional
         Initial state (default: hanging at rest at ``ball_position + park_offset``).
     stop_when_done : bool, optional
@@ -129,49 +136,37 @@ def simulate_golf(model, config, dt=0.0015, t_max=12.0, impact_fn=None, x0=None,
     -------
     GolfRun
     """
-    plant = model if plant is None else plant
-    impact_fn = _default_impact_fn(model) if impact_fn is None else impact_fn
-    contact = _make_contact_check(config)
     u_max = config.max_effort if max_effort is None else max_effort
-    machine = GolfSwing(model, config)
     if x0 is None:
         # Hanging at rest at the park point: hanging at the ball would already touch it.
-        x = furuta.default_initial_state()
-        x[0] = wrap(config.ball_position + config.park_offset)
-    else:
-        x = np.asarray(x0, dtype=float).copy()
-    steps = int(round(t_max / dt))
-    ts, xs, us, phases, stats, passages = [], [], [], [], [], []
-    run = GolfRun(t=None, x=None, u=None, phase=phases, status=stats, passages=passages,
-                  machine=machine)
-    machine.start(0.0)
-    ball_present = True
-    for k in range(steps):
-        t = k * dt
-        u = machine.step(t, x)
-        u = min(max(u, -u_max), u_max)
-        ts.append(t)
-        xs.append(x.copy())
-        us.append(u)
-        phases.append(machine.phase)
-        stats.append(machine.status())
-        if stop_when_done and machine.phase in ('done', 'aborted'):
-            break
-        x_new = rk4_step(furuta.dynamics, t, x, np.array([u]), dt, plant)
-        if _passed_bottom(x, x_new):
-            passages.append((t + dt, wrap(x_new[0] - config.ball_position), machine.phase))
-        if ball_present and contact(x, x_new):
-            ball_present = False
-            out = impact_fn(x_new)
-            post = np.asarray(getattr(out, 'post_state', out), dtype=float)
-            run.impact_time = t + dt
-            run.impact_pre = x_new.copy()
-            run.impact_post = post.copy()
-            run.impact_result = None if post is out else out
-            machine.notify_impact(t + dt, x_new, post)
-            x_new = post
-        x = x_new
-    run.t = np.asarray(ts)
-    run.x = np.asarray(xs)
-    run.u = np.asarray(us)
+        x0 = furuta.default_initial_state()
+        x0[0] = wrap(config.ball_position + config.park_offset)
+    hw = SimulatedPlant(furuta, model if plant is None else plant, dt, u_max,
+                        x0=np.asarray(x0, dtype=float))
+    controller = GolfController(model, config, result_after_impact=None,
+                                finish_in_final=stop_when_done)
+    swing = controller.swing
+    ball = BallSensor(BallStation(hw.params, config.ball_position, config.contact_window),
+                      post_state=impact_fn)
+    passages = PassageLog(config.ball_position, lambda: swing.phase)
+    ts, xs, us, phases, stats = [], [], [], [], []
+
+    def record(tick, reading, answer, plant):
+        ts.append(reading.time)
+        xs.append(plant.x.copy())
+        us.append(min(max(answer.effort[0], -u_max), u_max))
+        phases.append(swing.phase)
+        stats.append(swing.status())
+        return False
+
+    loop = run_closed_loop(hw, controller, (passages, ball), max_ticks=int(round(t_max / dt)),
+                           on_tick=record)
+    run = GolfRun(t=np.asarray(ts), x=np.asarray(xs), u=np.asarray(us), phase=phases,
+                  status=stats, passages=passages.passages, machine=swing, loop=loop)
+    if ball.impact is not None:
+        run.impact_time = ball.impact.t
+        run.impact_pre = np.asarray(ball.impact.pre_state)
+        run.impact_post = np.asarray(ball.impact.post_state)
+        run.impact_result = ball.impact_result
     return run
+
