@@ -2,13 +2,14 @@
 """Seeded golf shots on an imperfect rig, in deterministic lockstep, without DDS.
 
 Every run is what a lockstep ROS run of ``config/golf.yaml`` does, minus the transport: the
-plant node's own classes (:class:`pendulum_sim.core.hardware.SimulatedPlant` and
-:class:`pendulum_sim.core.ball_station.BallStation`) step at the 1.5 ms period and the
-controller core (:class:`pendulum_control.core.golf.GolfSwing` behind the controller node's
-:class:`StateContinuity` check) answers every reading with the effort applied over the next
-period; the contact is notified to the controller before it answers the next state, as the
-node's inline taker orders impacts first. The true plant differs from the controller's nominal
-Table 2 model by the mismatch draw.
+loop the nodes share (:func:`pendulum_control.core.loop.run_closed_loop`) steps the plant
+node's own classes (:class:`pendulum_sim.core.hardware.SimulatedPlant`, and
+:class:`pendulum_sim.core.ball_station.BallStation` behind the loop's ball sensor) at the
+1.5 ms period, and the controller node's per-tick logic
+(:class:`pendulum_control.core.golf_control.GolfController`) answers every reading with the
+effort applied over the next period; the contact reaches the controller before it answers the
+next state, as the node's inline taker orders impacts first. The true plant differs from the
+controller's nominal Table 2 model by the mismatch draw.
 
 Run (inside the stack's environment)::
 
@@ -28,8 +29,9 @@ import pathlib
 import sys
 import time
 
-from pendulum_control.core.continuity import StateContinuity
-from pendulum_control.core.golf import GolfConfig, GolfSwing, wrap
+from pendulum_control.core.golf import GolfConfig, wrap
+from pendulum_control.core.golf_control import BallSensor, GolfController
+from pendulum_control.core.loop import run_closed_loop
 from pendulum_control.core.monte_carlo import spread, wilson_interval
 from pendulum_sim.core import furuta
 from pendulum_sim.core.ball_station import BallStation
@@ -86,58 +88,37 @@ def run_shot(setup, fields, seed, t_max=60.0):
     x0[0] = math.remainder(b['position'] + math.pi, 2 * math.pi)  # as the plant node starts
     hw = SimulatedPlant(furuta, make_params(furuta, setup['plant_parameter_set']),
                         setup['period'], setup['max_effort'], imp, x0=x0)
-    ball = BallStation(hw.params, b['position'], b['window'], b['loft'], b['flight_model'])
-    model = make_params(furuta, setup['controller_parameter_set'])
-    machine = GolfSwing(model, config)
-    continuity = StateContinuity()
-    t0 = None
-    shot = None
-    shot_t = None
-    reason = ''
-    steps = 0
+    ball = BallSensor(BallStation(hw.params, b['position'], b['window'], b['loft'],
+                                  b['flight_model']))
+    controller = GolfController(make_params(furuta, setup['controller_parameter_set']), config,
+                                result_after_impact=setup['result_after_impact'])
+    machine = controller.swing
     peak = 0.0
     closest = math.inf  # closest approach of the base to the ball during accelerate [rad]
-    while True:
-        r = hw.read()
-        t = r.time
-        broken = continuity.check(t, r.position, r.velocity)
-        if broken:
-            machine.abort(t - (t0 or 0.0), f'plant state stream broken: {broken}')
-            reason = machine.abort_reason
-            break
-        if t0 is None:
-            t0 = t
-            machine.start(0.0)
-        x = (r.position[0], r.position[1], r.velocity[0], r.velocity[1])
-        u = machine.step(t - t0, x)
-        if not math.isfinite(u):
-            machine.abort(t - t0, 'non-finite effort')
-            u = 0.0
-        peak = max(peak, abs(u))
+    timed_out = False
+
+    def measure(tick, reading, answer, plant):
+        nonlocal peak, closest, timed_out
+        if answer.broken:
+            return False
+        peak = max(peak, abs(answer.effort[0]))
         if machine.phase == 'accelerate' or (machine.phase == 'aborted'
                                              and 'approach' not in machine.phase_times):
-            closest = min(closest, abs(wrap(x[0] - b['position'])))
-        if machine.phase in ('done', 'aborted') or (
-                shot_t is not None and t - shot_t >= setup['result_after_impact']):
-            break
-        if t - t0 > t_max:
-            reason = f'no result within {t_max:g} s'
-            break
-        hw.write([u])
-        x_prev, t_prev = hw.x.copy(), hw.t
-        hw.advance()
-        steps += 1
-        if not ball.hit:
-            event = ball.check(t_prev, x_prev, hw.x, hw.period)
-            if event is not None:
-                hw.set_state(event.impact.post_state)
-                shot = event
-                shot_t = hw.t  # the impact message's stamp: plant time after the step
-                machine.notify_impact(shot_t - t0, event.impact.pre_state,
-                                      event.impact.post_state)
+            closest = min(closest, abs(wrap(reading.position[0] - b['position'])))
+        timed_out = not answer.finished and controller.elapsed(reading.time) > t_max
+        return timed_out
+
+    loop = run_closed_loop(hw, controller, (ball,), on_tick=measure,
+                           max_ticks=int(t_max / hw.period) + 2)
+    reason = ''
+    if timed_out:
+        reason = f'no result within {t_max:g} s'
+    elif loop.stop == 'diverged':
+        reason = 'plant state diverged'
+    shot = ball.shot
     out = {
         'seed': seed, 'phase': machine.phase, 'abort_reason': machine.abort_reason or reason,
-        'steps': steps, 'dropped_commands': hw.dropped, 'peak_effort': peak,
+        'steps': hw.ticks, 'dropped_commands': hw.dropped, 'peak_effort': peak,
         'closest_to_ball_in_accelerate': closest,
         'phase_times': dict(machine.phase_times), 'impact': shot is not None,
         'true_params': {k: v for k, v in dataclasses.asdict(hw.params).items()
@@ -149,7 +130,7 @@ def run_shot(setup, fields, seed, t_max=60.0):
         base_err = wrap(pre[0] - b['position'])
         rate_err = abs(pre[3]) / config.target_speed - 1.0
         out.update({
-            'time_to_impact': shot_t - t0,
+            'time_to_impact': controller.time_to_impact,
             'pre_state': pre, 'post_state': [float(v) for v in imp_r.post_state],
             'base_error': base_err, 'head_rate': pre[3], 'head_rate_error': rate_err,
             'head_speed': float(imp_r.head_speed), 'ball_speed': float(imp_r.ball_speed),
