@@ -23,6 +23,7 @@ controller node reports it).
 """
 
 import argparse
+from collections.abc import Sequence
 import dataclasses
 import math
 import pathlib
@@ -78,8 +79,26 @@ def load_setup(path):
     }
 
 
-def run_shot(setup, fields, seed, t_max=60.0):
-    """One shot with the imperfections ``fields`` on (``seed`` draws every one); a dict."""
+def run_shot(setup: dict, fields: Sequence[str], seed: int, t_max: float = 60.0) -> dict:
+    """One shot on the shared loop with the imperfections ``fields`` on.
+
+    Parameters
+    ----------
+    setup : dict
+        Plant and controller settings (:func:`load_setup`).
+    fields : sequence of str
+        The imperfections to switch on (names of ``IMPERFECTIONS``).
+    seed : int
+        Seed of every random draw of the run.
+    t_max : float
+        Swing time after which the run ends without a result [s].
+
+    Returns
+    -------
+    dict
+        Outcome, checks, impact figures and the loop's metrics (peak effort, closest approach
+        of the base to the ball in accelerate).
+    """
     # SimulatedPlant rounds the 1 ms delay to one period (1.5 ms) on top of lockstep's own.
     imp = imperfections(fields, seed)
     config = GolfConfig.from_dict(setup['golf'])

@@ -81,7 +81,8 @@ def test_effort_within_limit(run):
 
 def test_follow_through_comes_to_rest_hanging():
     """Default shot with the impact model: done within 15 s of the impact, hanging at rest, and
-    the pendulum is never parked near upright (the old law's tilted sliding mode)."""
+    the pendulum is never parked near upright (the tilted sliding mode a three-valued brake
+    falls into)."""
     pytest.importorskip('pendulum_sim.core.impact')
     r = simulate_golf(P, CFG, t_max=23.0, stop_when_done=False)
     t_done = r.phase_entry('done')
