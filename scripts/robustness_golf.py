@@ -29,9 +29,10 @@ import sys
 import time
 
 from pendulum_control.core.continuity import StateContinuity
-from pendulum_control.core.golf import GolfConfig, GolfSwing, wrap
+from pendulum_control.core.golf import GolfConfig, GolfSwing
 from pendulum_control.core.monte_carlo import spread, wilson_interval
 from pendulum_sim.core import furuta
+from pendulum_sim.core.angles import wrap
 from pendulum_sim.core.ball_station import BallStation
 from pendulum_sim.core.hardware import SimulatedPlant
 from pendulum_sim.core.models import make_params

@@ -3,10 +3,13 @@
 A node lists its parameters as :class:`ParameterSpec` entries; :func:`declare_all`
 declares them with descriptors (ROS enforces ranges and read-only on its own)
 and checks choices at start, and :func:`validate_change` answers
-``set_parameters`` requests with the reason of a refusal.
+``set_parameters`` requests with the reason of a refusal. :func:`specs_from_dataclass`
+writes the specs of a model or controller dataclass from its field metadata
+(:mod:`pendulum_common.core.spec`), so each of those parameters is declared once.
 """
 
 from dataclasses import dataclass, field
+import math
 
 from rcl_interfaces.msg import (
     FloatingPointRange,
@@ -15,12 +18,16 @@ from rcl_interfaces.msg import (
     SetParametersResult,
 )
 
+from pendulum_common.core import spec as field_specs
+
 
 @dataclass(frozen=True)
 class ParameterSpec:
     """One parameter: name, default (which sets its type), description and limits.
 
     ``runtime``: may change while the node is configured; others only before.
+    ``constraints``: the rule in words for ``ros2 param describe`` (e.g. an open bound,
+    which a descriptor range cannot say); choices fill it otherwise.
     """
 
     name: str
@@ -32,17 +39,22 @@ class ParameterSpec:
     runtime: bool = False
     vector: bool = False
     extra: dict = field(default_factory=dict)
+    constraints: str = ''
 
     def descriptor(self):
+        """The ``ParameterDescriptor`` ROS enforces and ``ros2 param describe`` shows."""
         desc = ParameterDescriptor(description=self.description, read_only=self.read_only)
         if self.choices:
             desc.additional_constraints = 'one of: ' + ', '.join(self.choices)
+        if self.constraints:
+            desc.additional_constraints = self.constraints
         if self.range is not None:
             lo, hi = self.range
             if isinstance(self.default, bool):
                 pass
             elif isinstance(self.default, int):
-                desc.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
+                desc.integer_range = [IntegerRange(from_value=_int64(lo), to_value=_int64(hi),
+                                                   step=1)]
             else:
                 desc.floating_point_range = [FloatingPointRange(from_value=float(lo),
                                                                 to_value=float(hi), step=0.0)]
@@ -60,6 +72,48 @@ class ParameterSpec:
             if bad:
                 return f'{self.name} must be finite; got {list(value)!r}'
         return ''
+
+
+_INT64 = 2**63 - 1
+
+
+def _int64(v):
+    """An integer bound; an infinite one becomes the int64 limit of its sign."""
+    if math.isinf(v):
+        return _INT64 if v > 0 else -_INT64 - 1
+    return int(v)
+
+
+def specs_from_dataclass(cls, prefix='', read_only=False, runtime=False):
+    """One :class:`ParameterSpec` per specified field of a dataclass (see ``core.spec``).
+
+    Parameters
+    ----------
+    cls : type
+        A dataclass whose fields carry :func:`pendulum_common.core.spec.field_spec` metadata.
+    prefix : str, optional
+        Prepended to every field name (``'golf.'``).
+    read_only, runtime : bool, optional
+        Applied to every spec.
+
+    Returns
+    -------
+    list of ParameterSpec
+        Defaults, descriptions with units, descriptor ranges (closed: ROS has no open
+        bound; an open one is stated in ``constraints`` and enforced by the dataclass) and
+        choices.
+    """
+    out = []
+    for name, (spec, _kind, default) in field_specs.specs(cls).items():
+        description = spec.description or name
+        if spec.unit:
+            description = f'{description} [{spec.unit}]'
+        out.append(ParameterSpec(
+            prefix + name, default, description,
+            range=(spec.low, spec.high) if spec.bounded else None,
+            choices=spec.choices, read_only=read_only, runtime=runtime,
+            constraints=spec.constraint()))
+    return out
 
 
 def declare_all(node, specs):

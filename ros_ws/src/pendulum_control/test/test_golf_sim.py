@@ -2,9 +2,10 @@
 
 
 import numpy as np
-from pendulum_control.core.golf import GolfConfig, wrap
+from pendulum_control.core.golf import GolfConfig
 from pendulum_control.core.golf_sim import simulate_golf
 from pendulum_sim.core import furuta
+from pendulum_sim.core.angles import wrap
 import pytest
 
 P = furuta.FurutaParams()

@@ -3,7 +3,8 @@
 import math
 
 from numpy.testing import assert_allclose
-from pendulum_sim.core.contact import ContactDetector, crossing_fraction, wrap_angle
+from pendulum_sim.core.angles import wrap
+from pendulum_sim.core.contact import ContactDetector, crossing_fraction
 import pytest
 
 PI = math.pi
@@ -83,8 +84,8 @@ def test_paper_swing_crosses_bottom_before_measured_impact():
 
 
 @pytest.mark.parametrize('a', [0.0, 1.0, -1.0, PI, -PI, 7.0, -7.0])
-def test_wrap_angle_range(a):
-    w = wrap_angle(a)
+def test_wrap_range(a):
+    w = wrap(a)
     assert -PI <= w < PI
     assert_allclose(math.cos(w), math.cos(a), atol=1e-12)
     assert_allclose(math.sin(w), math.sin(a), atol=1e-12)

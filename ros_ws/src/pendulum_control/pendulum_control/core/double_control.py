@@ -26,12 +26,8 @@ import math
 
 import numpy as np
 from pendulum_sim.core import double_furuta as df
+from pendulum_sim.core.angles import wrap
 import scipy.linalg
-
-
-def wrap(a):
-    """Angle wrapped to ``[-pi, pi)`` [rad]."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def sat(x, limit):

@@ -49,164 +49,103 @@ the torque cancels the reaction of the spinning pendulum, ~137 N m at 35 rad/s w
 are clipped at ``max_effort``.
 """
 
-from dataclasses import asdict, dataclass, fields
+from dataclasses import dataclass
 import math
 
 import numpy as np
+from pendulum_common.core.spec import (
+    document_fields,
+    field_spec,
+    from_mapping,
+    to_mapping,
+    validate,
+)
 from pendulum_sim.core import furuta
+from pendulum_sim.core.angles import wrap
 
 from pendulum_control.core import energy as energy_law
 from pendulum_control.core import pfl
 from pendulum_control.core import regulation as reg
 
-
-def wrap(a):
-    """Wrap an angle to ``[-pi, pi)``."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
+_PI = math.pi
 
 
-# (min, max, min_inclusive) for each float field of GolfConfig.
-_RANGES = {
-    'target_speed': (0.0, 100.0, False),
-    'ball_position': (-math.pi, math.pi, True),
-    'contact_window': (0.0, 1.5, False),
-    'alpha': (0.0, 200.0, False),
-    'k_e': (0.0, 1e4, False),
-    'k1': (0.0, 1e3, False),
-    'k2': (0.0, 1e6, False),
-    'k3': (0.0, 1e3, False),
-    'kp': (0.0, 1e3, False),
-    'kd': (0.0, 1e3, False),
-    'swing_alpha': (0.0, 200.0, False),
-    'park_offset': (0.0, 2.0 * math.pi, False),
-    'park_margin': (0.0, math.pi, True),
-    'park_kp': (0.0, 1e3, False),
-    'park_kd': (0.0, 1e3, False),
-    'energy_tolerance': (0.0, 0.5, False),
-    'approach_speed': (-50.0, 50.0, True),
-    'approach_accel': (0.0, 200.0, False),
-    'impact_tolerance': (0.0, 1.5, False),
-    'max_effort': (0.0, 1e4, False),
-    'rest_kp': (0.0, 1e3, False),
-    'rest_kd': (0.0, 1e3, False),
-    'settle_energy': (0.0, 100.0, False),
-    'settle_rate': (0.0, 100.0, False),
-    'settle_error': (0.0, math.pi, False),
-    'settle_time': (0.0, 60.0, True),
-    'follow_kd': (0.0, 1e3, False),
-    'brake_gain': (0.0, 1e4, False),
-    'accelerate_timeout': (0.0, 600.0, False),
-    'approach_timeout': (0.0, 600.0, False),
-    'follow_through_timeout': (0.0, 600.0, False),
-}
+def _spec(default, unit, lo, hi, description, open='low'):
+    return field_spec(default, unit=unit, range=(lo, hi), open=open, description=description)
 
 
+def _gain(default, hi, description):
+    """A normalised (dimensionless) gain in ``(0, hi]``."""
+    return _spec(default, '', 0.0, hi, description)
+
+
+@document_fields
 @dataclass
 class GolfConfig:
     """Parameters of the golf swing (SI units, radians; gains of the normalised model are
     dimensionless, see :mod:`pendulum_control.core.regulation`).
 
-    Attributes
-    ----------
-    target_speed : float
-        Pendulum rate ``theta1'`` at the bottom at impact [rad/s]; sets ``E_ref``.
-    ball_position : float
-        Base angle of the ball [rad] (the ball is at ``theta1 = pi``).
-    contact_window : float
-        The head can touch the ball only when ``|wrap(theta0 - ball)| < contact_window`` [rad].
-    alpha : float
-        Base acceleration limit [rad/s^2] of every phase's law.
-    k_e : float
-        Energy-law gain [(rad/s^2)/J].
-    k1, k2, k3, kp, kd : float
-        Normalised regulation gains (``0 < 2 sqrt(kp) < kd``).
-    swing_alpha : float
-        Base acceleration limit of the pump while the pendulum still swings (energy below the
-        upright's) [rad/s^2]. A swing at ~omega0 needs a base excursion of about
-        ``alpha / omega0^2`` (1.9 rad at alpha = 30), which would bring the base near the ball.
-    park_offset : float
-        Base park point during accelerate, relative to the ball [rad].
-    park_margin : float
-        Extra clearance beyond ``contact_window`` below which accelerate aborts [rad].
-    park_kp, park_kd : float
-        Normalised PD gains holding the base at the park point during accelerate.
-    energy_tolerance : float
-        accelerate -> approach when ``E >= E_ref - energy_tolerance (E_ref - E_rest)``.
-    approach_speed : float
-        Signed base rate when sweeping through the ball [rad/s]; the sign picks the direction.
-    approach_accel : float
-        Base acceleration of the nominal approach and follow-through profiles [rad/s^2].
-    impact_tolerance : float
-        Intended bound on the base error at impact [rad] (reported in the transition reason).
-    max_effort : float
-        Torque limit applied to every command [N m].
-    rest_kp, rest_kd : float
-        Normalised PD gains holding the base in done.
-    settle_energy, settle_rate, settle_error : float
-        follow_through -> done thresholds on ``E - E_rest`` [J], ``|theta0'|`` and ``|theta1'|``
-        [rad/s] and the pendulum's angle from hanging ``|wrap(theta1 - pi)|`` [rad].
-    settle_time : float
-        Time the settle thresholds must hold [s].
-    follow_kd : float
-        Normalised base-rate damping of follow_through (``f = -omega0 follow_kd theta0'``).
-    brake_gain : float
-        Continuous energy brake of follow_through, ``f = brake_gain cos(theta1) theta1'``
-        [(rad/s^2)/(rad/s)].
-    accelerate_timeout, approach_timeout, follow_through_timeout : float
-        Phase time limits [s]; exceeding one aborts.
+    Every field is validated at construction, then the relations between fields: a non-zero
+    ``approach_speed`` (its sign is the sweep direction), ``approach_accel <= alpha``, a park
+    point outside ``contact_window + park_margin`` of the ball on both sides, and
+    ``2 sqrt(kp) < kd`` for each PD pair. A swing at ~omega0 needs a base excursion of about
+    ``swing_alpha / omega0^2`` (1.9 rad at 30 rad/s^2), which would bring the base near the
+    ball: hence the lower ``swing_alpha`` while the pendulum still swings.
     """
 
-    target_speed: float = 35.0
-    ball_position: float = 0.0
-    contact_window: float = 0.5
-    alpha: float = 30.0
-    k_e: float = 10.0
-    k1: float = 0.005
-    k2: float = 100.0
-    k3: float = 2.5
-    kp: float = 4.0
-    kd: float = 5.0
-    swing_alpha: float = 15.0
-    park_offset: float = math.pi
-    park_margin: float = 0.3
-    park_kp: float = 0.2
-    park_kd: float = 1.0
-    # 0.005 left the pump stalled just below the threshold with 1.5 ms actuation delay
-    # (docs/reliability.md); 0.02 switches at 98 % and gives the same shot (impact 6.27 s).
-    energy_tolerance: float = 0.02
-    approach_speed: float = 4.0
-    approach_accel: float = 15.0
-    impact_tolerance: float = 0.05
-    max_effort: float = 200.0
-    rest_kp: float = 1.0
-    rest_kd: float = 3.0
-    settle_energy: float = 0.05
-    settle_rate: float = 0.05
-    settle_error: float = 0.05
-    settle_time: float = 0.5
-    follow_kd: float = 0.15
-    brake_gain: float = 7.0
-    accelerate_timeout: float = 20.0
-    approach_timeout: float = 5.0
-    follow_through_timeout: float = 20.0
+    target_speed: float = _spec(35.0, 'rad/s', 0.0, 100.0,
+                                "Pendulum rate theta1' at the bottom at impact; sets E_ref")
+    ball_position: float = _spec(0.0, 'rad', -_PI, _PI, 'Base angle of the ball (the ball is '
+                                 'at theta1 = pi)', open='')
+    contact_window: float = _spec(0.5, 'rad', 0.0, 1.5, 'The head can touch the ball only when '
+                                  '|wrap(theta0 - ball)| is below it')
+    alpha: float = _spec(30.0, 'rad/s^2', 0.0, 200.0, "Base acceleration limit of every phase's "
+                         'law')
+    k_e: float = _spec(10.0, '(rad/s^2)/J', 0.0, 1e4, 'Energy-law gain')
+    k1: float = _gain(0.005, 1e3, 'Normalised regulation gain k1')
+    k2: float = _gain(100.0, 1e6, 'Normalised regulation gain k2')
+    k3: float = _gain(2.5, 1e3, 'Normalised regulation gain k3')
+    kp: float = _gain(4.0, 1e3, 'Normalised regulation gain kp (2 sqrt(kp) < kd)')
+    kd: float = _gain(5.0, 1e3, 'Normalised regulation gain kd (2 sqrt(kp) < kd)')
+    swing_alpha: float = _spec(15.0, 'rad/s^2', 0.0, 200.0, 'Base acceleration limit of the '
+                               "pump while the pendulum still swings (energy below the upright's)")
+    park_offset: float = _spec(_PI, 'rad', 0.0, 2.0 * _PI, 'Base park point during accelerate, '
+                               'relative to the ball')
+    park_margin: float = _spec(0.3, 'rad', 0.0, _PI, 'Extra clearance beyond contact_window '
+                               'below which accelerate aborts', open='')
+    park_kp: float = _gain(0.2, 1e3, 'Normalised P gain holding the base at the park point')
+    park_kd: float = _gain(1.0, 1e3, 'Normalised D gain holding the base at the park point')
+    # Well above 0: with actuation delay the pump may level off just below E_ref and must
+    # still hand over (docs/reliability.md).
+    energy_tolerance: float = _spec(0.02, '', 0.0, 0.5, 'accelerate -> approach when E >= '
+                                    'E_ref - energy_tolerance (E_ref - E_rest)')
+    approach_speed: float = _spec(4.0, 'rad/s', -50.0, 50.0, 'Signed base rate when sweeping '
+                                  'through the ball; the sign picks the direction', open='')
+    approach_accel: float = _spec(15.0, 'rad/s^2', 0.0, 200.0, 'Base acceleration of the '
+                                  'nominal approach and follow-through profiles')
+    impact_tolerance: float = _spec(0.05, 'rad', 0.0, 1.5, 'Intended bound on the base error '
+                                    'at impact (reported in the transition reason)')
+    max_effort: float = _spec(200.0, 'N m', 0.0, 1e4, 'Torque limit applied to every command')
+    rest_kp: float = _gain(1.0, 1e3, 'Normalised P gain holding the base in done')
+    rest_kd: float = _gain(3.0, 1e3, 'Normalised D gain holding the base in done')
+    settle_energy: float = _spec(0.05, 'J', 0.0, 100.0, 'follow_through -> done threshold on '
+                                 'E - E_rest')
+    settle_rate: float = _spec(0.05, 'rad/s', 0.0, 100.0, "follow_through -> done threshold on "
+                               "|theta0'| and |theta1'|")
+    settle_error: float = _spec(0.05, 'rad', 0.0, _PI, 'follow_through -> done threshold on '
+                                '|wrap(theta1 - pi)|')
+    settle_time: float = _spec(0.5, 's', 0.0, 60.0, 'Time the settle thresholds must hold',
+                               open='')
+    follow_kd: float = _gain(0.15, 1e3, "Normalised base-rate damping of follow_through "
+                             "(f = -omega0 follow_kd theta0')")
+    brake_gain: float = _spec(7.0, '(rad/s^2)/(rad/s)', 0.0, 1e4, 'Continuous energy brake of '
+                              "follow_through, f = brake_gain cos(theta1) theta1'")
+    accelerate_timeout: float = _spec(20.0, 's', 0.0, 600.0, 'Time limit of accelerate')
+    approach_timeout: float = _spec(5.0, 's', 0.0, 600.0, 'Time limit of approach and impact')
+    follow_through_timeout: float = _spec(20.0, 's', 0.0, 600.0, 'Time limit of follow_through')
 
     def __post_init__(self):
-        for f in fields(self):
-            v = getattr(self, f.name)
-            lo, hi, lo_incl = _RANGES[f.name]
-            ok = (
-                isinstance(v, (int, float))
-                and not isinstance(v, bool)
-                and math.isfinite(v)
-                and (v >= lo if lo_incl else v > lo)
-                and v <= hi
-            )
-            if not ok:
-                bracket = '[' if lo_incl else '('
-                raise ValueError(
-                    f'GolfConfig: {f.name} must be a finite number in {bracket}{lo:g}, {hi:g}], '
-                    f'got {v!r}'
-                )
+        validate(self)
         if abs(self.approach_speed) <= 0.0:
             raise ValueError('GolfConfig: approach_speed must be non-zero (its sign is the '
                              'sweep direction)')
@@ -234,20 +173,11 @@ class GolfConfig:
         ValueError
             Unknown key, or a value out of its range (the message names the field).
         """
-        names = {f.name for f in fields(cls)}
-        unknown = sorted(set(d) - names)
-        if unknown:
-            raise ValueError(f'GolfConfig: unknown key(s) {unknown}')
-        kw = {}
-        for k, v in d.items():
-            if isinstance(v, (int, float)) and not isinstance(v, bool):
-                v = float(v)
-            kw[k] = v
-        return cls(**kw)
+        return from_mapping(cls, d)
 
     def to_dict(self):
         """Plain ``dict`` of the fields."""
-        return asdict(self)
+        return to_mapping(self)
 
     @property
     def gains(self):

@@ -12,9 +12,10 @@ import math
 
 import numpy as np
 from pendulum_sim.core import furuta
+from pendulum_sim.core.angles import wrap
 from pendulum_sim.core.integrate import rk4_step
 
-from pendulum_control.core.golf import GolfSwing, wrap
+from pendulum_control.core.golf import GolfSwing
 
 
 @dataclass

@@ -17,9 +17,20 @@ import math
 
 import numpy as np
 
+from pendulum_sim.core.furuta import VARIANTS
+
 
 def coefficients(p):
-    """Constants of the right-hand side (floats, or arrays for a batch): pass as ``k``."""
+    """Constants of the right-hand side (floats, or arrays for a batch): pass as ``k``.
+
+    Raises
+    ------
+    ValueError
+        For a ``variant`` other than ``'lagrange'`` or ``'printed'`` (``p`` need not be a
+        validated :class:`~pendulum_sim.core.furuta.FurutaParams`).
+    """
+    if p.variant not in VARIANTS:
+        raise ValueError(f'variant must be one of {", ".join(VARIANTS)}; got {p.variant!r}')
     ml = p.m1 * p.l1
     return dict(J0mL0=p.J0 + p.m1 * p.L0 ** 2, ml2=ml * p.l1, mLl=ml * p.L0,
                 m22=p.J1 + ml * p.l1, mlg=ml * p.g, d0=p.d0, d1=p.d1,

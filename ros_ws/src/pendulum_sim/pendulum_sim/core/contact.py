@@ -14,10 +14,7 @@ import math
 
 import numpy as np
 
-
-def wrap_angle(a):
-    """Wrap an angle to ``[-pi, pi)`` [rad]."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
+from pendulum_sim.core.angles import wrap
 
 
 def crossing_fraction(theta_prev, theta_new, target=math.pi):
@@ -39,7 +36,7 @@ def crossing_fraction(theta_prev, theta_new, target=math.pi):
         ``f`` in ``(0, 1]`` with ``theta(f) = target`` under linear interpolation, or ``None``
         when there is no crossing.
     """
-    d = wrap_angle(theta_new - theta_prev)
+    d = wrap(theta_new - theta_prev)
     if d == 0.0:
         return None
     two_pi = 2.0 * math.pi
@@ -74,7 +71,7 @@ def interpolate_state(x_prev, x_new, fraction):
     a = np.asarray(x_prev, dtype=float)
     b = np.asarray(x_new, dtype=float)
     d = b - a
-    d[:2] = [wrap_angle(v) for v in d[:2]]
+    d[:2] = [wrap(v) for v in d[:2]]
     return a + fraction * d
 
 
@@ -114,7 +111,7 @@ class ContactDetector:
 
     def in_window(self, theta0):
         """Whether a base angle is within the window of the ball (strictly, as in the paper)."""
-        return abs(wrap_angle(theta0 - self.ball_position)) < self.window
+        return abs(wrap(theta0 - self.ball_position)) < self.window
 
     def check(self, x_prev, x_new):
         """Whether the head reaches the ball between two samples.

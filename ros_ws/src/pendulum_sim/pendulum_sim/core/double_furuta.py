@@ -43,19 +43,22 @@ Equilibria (``EQUILIBRIA``, any arm angle): ``DD = [0, pi, pi]``, ``UD = [0, 0, 
 link 2 down), ``UU = [0, 0, 0]``, ``DU = [0, pi, 0]``, all at rest.
 """
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 import math
 
 import numpy as np
+from pendulum_common.core.spec import (
+    document_fields,
+    from_mapping,
+    non_negative,
+    positive,
+    to_mapping,
+    validate,
+)
 
 NAME = 'double_furuta'
 JOINT_NAMES = ('arm_joint', 'link1_joint', 'link2_joint')
 ACTUATED = (0,)
-
-# Parameters that must be > 0, and those allowed to be 0 (axial inertias: 0 is the thin-rod
-# limit; friction: 0 is frictionless).
-_POSITIVE = ('L0', 'J0', 'L1', 'l1', 'm1', 'J1', 'L2', 'l2', 'm2', 'J2', 'g')
-_NON_NEGATIVE = ('Ja1', 'Ja2', 'd0', 'd1', 'd2')
 
 _RHO_AL = 2700.0  # density of aluminium 6061 [kg/m^3]
 
@@ -104,69 +107,39 @@ _M1, _L1C, _J1, _JA1 = rod_properties(0.35, 0.012, tip_mass=0.08)
 _M2, _L2C, _J2, _JA2 = rod_properties(0.30, 0.010)
 
 
+@document_fields
 @dataclass(frozen=True)
 class DoubleFurutaParams:
     """Physical parameters of the rotary double pendulum.
 
     Defaults: the arm of the single rotary pendulum (seed 000, Table 2) and aluminium links
-    computed by :func:`rod_properties` (see ``docs/models.md`` for the reasoning).
-
-    Attributes
-    ----------
-    L0 : float
-        Arm length, motor axis to joint 1 [m].
-    J0 : float
-        Arm (and rotor) inertia about the motor axis [kg m^2].
-    L1 : float
-        Link 1 length, joint 1 to joint 2 [m].
-    l1 : float
-        Joint 1 to centre of mass of link 1 [m].
-    m1 : float
-        Mass of link 1 [kg].
-    J1 : float
-        Inertia of link 1 about its centre of mass, across the rod [kg m^2].
-    Ja1 : float
-        Inertia of link 1 about its own axis [kg m^2] (``>= 0``).
-    L2 : float
-        Link 2 length, joint 2 to tip [m].
-    l2 : float
-        Joint 2 to centre of mass of link 2 [m].
-    m2 : float
-        Mass of link 2 [kg].
-    J2 : float
-        Inertia of link 2 about its centre of mass, across the rod [kg m^2].
-    Ja2 : float
-        Inertia of link 2 about its own axis [kg m^2] (``>= 0``).
-    d0 : float
-        Viscous friction of the arm joint [N m s/rad].
-    d1 : float
-        Viscous friction of joint 1 [N m s/rad].
-    d2 : float
-        Viscous friction of joint 2, on the relative rate ``theta2' - theta1'`` [N m s/rad].
-    g : float
-        Gravity [m/s^2].
+    computed by :func:`rod_properties` (see ``docs/models.md`` for the reasoning). Axial
+    inertias may be 0 (the thin-rod limit) and frictions 0 (frictionless); every field is
+    validated at construction.
     """
 
-    L0: float = 0.408
-    J0: float = 1.2305
-    L1: float = 0.35
-    l1: float = _L1C
-    m1: float = _M1
-    J1: float = _J1
-    Ja1: float = _JA1
-    L2: float = 0.30
-    l2: float = _L2C
-    m2: float = _M2
-    J2: float = _J2
-    Ja2: float = _JA2
-    d0: float = 2.3214
-    d1: float = 2.2558e-3
-    d2: float = 1.0e-3
-    g: float = 9.81
+    L0: float = positive(0.408, 'm', 'Arm length, motor axis to joint 1')
+    J0: float = positive(1.2305, 'kg m^2', 'Arm (and rotor) inertia about the motor axis')
+    L1: float = positive(0.35, 'm', 'Link 1 length, joint 1 to joint 2')
+    l1: float = positive(_L1C, 'm', 'Joint 1 to centre of mass of link 1')
+    m1: float = positive(_M1, 'kg', 'Mass of link 1')
+    J1: float = positive(_J1, 'kg m^2', 'Inertia of link 1 about its centre of mass, across '
+                         'the rod')
+    Ja1: float = non_negative(_JA1, 'kg m^2', 'Inertia of link 1 about its own axis')
+    L2: float = positive(0.30, 'm', 'Link 2 length, joint 2 to tip')
+    l2: float = positive(_L2C, 'm', 'Joint 2 to centre of mass of link 2')
+    m2: float = positive(_M2, 'kg', 'Mass of link 2')
+    J2: float = positive(_J2, 'kg m^2', 'Inertia of link 2 about its centre of mass, across '
+                         'the rod')
+    Ja2: float = non_negative(_JA2, 'kg m^2', 'Inertia of link 2 about its own axis')
+    d0: float = non_negative(2.3214, 'N m s/rad', 'Viscous friction of the arm joint')
+    d1: float = non_negative(2.2558e-3, 'N m s/rad', 'Viscous friction of joint 1')
+    d2: float = non_negative(1.0e-3, 'N m s/rad', 'Viscous friction of joint 2, on the '
+                             "relative rate theta2' - theta1'")
+    g: float = positive(9.81, 'm/s^2', 'Gravity')
 
     def __post_init__(self):
-        for f in fields(self):
-            _check(type(self).__name__, f.name, getattr(self, f.name))
+        validate(self)
 
     @property
     def n_inputs(self):
@@ -175,16 +148,7 @@ class DoubleFurutaParams:
 
     @classmethod
     def from_dict(cls, d):
-        """Build from a mapping, validating every entry.
-
-        Parameters
-        ----------
-        d : mapping
-            Any subset of the field names; missing ones take the defaults.
-
-        Returns
-        -------
-        DoubleFurutaParams
+        """Build from a mapping of field names (missing ones take the defaults).
 
         Raises
         ------
@@ -192,36 +156,11 @@ class DoubleFurutaParams:
             Unknown key, non-numeric or non-finite value, non-positive length, mass, inertia or
             gravity, negative axial inertia or friction.
         """
-        return _from_dict(cls, d)
+        return from_mapping(cls, d)
 
     def to_dict(self):
         """Plain ``dict`` of the fields (round-trips through :meth:`from_dict`)."""
-        return {f.name: getattr(self, f.name) for f in fields(self)}
-
-
-def _check(owner, key, value):
-    """Validate one parameter value; raise a one-line ValueError."""
-    if isinstance(value, bool):
-        raise ValueError(f'{owner}: {key} must be a finite number, got {value!r}')
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f'{owner}: {key} must be a number, got {value!r}') from None
-    if not math.isfinite(v):
-        raise ValueError(f'{owner}: {key} must be a finite number, got {value!r}')
-    if key in _POSITIVE and v <= 0.0:
-        raise ValueError(f'{owner}: {key} must be > 0, got {v}')
-    if key in _NON_NEGATIVE and v < 0.0:
-        raise ValueError(f'{owner}: {key} must be >= 0, got {v}')
-    return v
-
-
-def _from_dict(cls, d):
-    names = [f.name for f in fields(cls)]
-    unknown = sorted(set(d) - set(names))
-    if unknown:
-        raise ValueError(f'{cls.__name__}: unknown key(s) {unknown}; allowed: {names}')
-    return cls(**{k: _check(cls.__name__, k, v) for k, v in d.items()})
+        return to_mapping(self)
 
 
 PARAMETER_SETS = {'titech_aluminium': DoubleFurutaParams()}

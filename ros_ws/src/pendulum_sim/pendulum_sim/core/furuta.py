@@ -23,10 +23,19 @@ Friction is viscous, ``D = diag(d0, d1)``, kept out of ``coriolis_matrix`` (the 
 into ``C``).
 """
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 import math
 
 import numpy as np
+from pendulum_common.core.spec import (
+    document_fields,
+    field_spec,
+    from_mapping,
+    non_negative,
+    positive,
+    to_mapping,
+    validate,
+)
 
 from pendulum_sim.core.linearize import linearize
 
@@ -35,46 +44,29 @@ JOINT_NAMES = ('arm_joint', 'pendulum_joint')
 ACTUATED = (0,)
 VARIANTS = ('lagrange', 'printed')
 
-_LENGTHS_MASSES_INERTIAS = ('L0', 'L1', 'l1', 'm1', 'J0', 'J1', 'g')
-_FRICTIONS = ('d0', 'd1')
 
-
+@document_fields
 @dataclass(frozen=True)
 class FurutaParams:
     """Physical parameters of the rotary pendulum (Table 2 of the paper by default).
 
-    Attributes
-    ----------
-    L0 : float
-        Arm length, base axis to pendulum pivot [m].
-    L1 : float
-        Pendulum length, pivot to club head [m].
-    l1 : float
-        Pivot to pendulum centre of mass [m].
-    m1 : float
-        Pendulum mass [kg].
-    J0 : float
-        Arm inertia about the base axis [kg m^2].
-    J1 : float
-        Pendulum inertia about its centre of mass [kg m^2].
-    d0, d1 : float
-        Viscous friction of base and pendulum joints [N m s/rad].
-    g : float
-        Gravity [m/s^2].
-    variant : str
-        ``'lagrange'`` (energy-consistent, default) or ``'printed'`` (paper's C matrix).
+    Every field is validated at construction (``ValueError`` naming the field and its range).
     """
 
-    L0: float = 0.408
-    L1: float = 0.92
-    l1: float = 0.5
-    m1: float = 0.55
-    J0: float = 1.2305
-    J1: float = 0.03
-    d0: float = 2.3214
-    d1: float = 2.2558e-3
-    g: float = 9.81
-    variant: str = 'lagrange'
+    L0: float = positive(0.408, 'm', 'Arm length, base axis to pendulum pivot')
+    L1: float = positive(0.92, 'm', 'Pendulum length, pivot to club head')
+    l1: float = positive(0.5, 'm', 'Pivot to pendulum centre of mass')
+    m1: float = positive(0.55, 'kg', 'Pendulum mass')
+    J0: float = positive(1.2305, 'kg m^2', 'Arm inertia about the base axis')
+    J1: float = positive(0.03, 'kg m^2', 'Pendulum inertia about its centre of mass')
+    d0: float = non_negative(2.3214, 'N m s/rad', 'Viscous friction of the base joint')
+    d1: float = non_negative(2.2558e-3, 'N m s/rad', 'Viscous friction of the pendulum joint')
+    g: float = positive(9.81, 'm/s^2', 'Gravity')
+    variant: str = field_spec('lagrange', choices=VARIANTS, description=(
+        "Coriolis matrix: 'lagrange' (energy-consistent) or 'printed' (the paper's)"))
+
+    def __post_init__(self):
+        validate(self)
 
     @property
     def n_inputs(self):
@@ -88,54 +80,19 @@ class FurutaParams:
 
     @classmethod
     def from_dict(cls, d):
-        """Build from a mapping, validating every entry.
-
-        Parameters
-        ----------
-        d : mapping
-            Any subset of the field names; missing ones take the Table 2 defaults.
-
-        Returns
-        -------
-        FurutaParams
+        """Build from a mapping of field names (missing ones take the Table 2 defaults).
 
         Raises
         ------
         ValueError
-            Unknown key, non-finite or non-numeric value, non-positive length, mass, inertia
-            or gravity, negative friction, unknown variant.
+            Unknown key, or a value out of its range (non-finite or non-numeric value,
+            non-positive length, mass, inertia or gravity, negative friction, unknown variant).
         """
-        names = {f.name for f in fields(cls)}
-        unknown = sorted(set(d) - names)
-        if unknown:
-            raise ValueError(
-                f'FurutaParams: unknown key(s) {unknown}; allowed: {sorted(names)}'
-            )
-        kw = {}
-        for key, value in d.items():
-            if key == 'variant':
-                if value not in VARIANTS:
-                    raise ValueError(
-                        f'FurutaParams: variant must be one of {VARIANTS}, got {value!r}'
-                    )
-                kw[key] = value
-                continue
-            try:
-                v = float(value)
-            except (TypeError, ValueError):
-                raise ValueError(f'FurutaParams: {key} must be a number, got {value!r}') from None
-            if isinstance(value, bool) or not math.isfinite(v):
-                raise ValueError(f'FurutaParams: {key} must be a finite number, got {value!r}')
-            if key in _LENGTHS_MASSES_INERTIAS and v <= 0.0:
-                raise ValueError(f'FurutaParams: {key} must be > 0, got {v}')
-            if key in _FRICTIONS and v < 0.0:
-                raise ValueError(f'FurutaParams: {key} must be >= 0, got {v}')
-            kw[key] = v
-        return cls(**kw)
+        return from_mapping(cls, d)
 
     def to_dict(self):
         """Plain ``dict`` of the fields (round-trips through :meth:`from_dict`)."""
-        return {f.name: getattr(self, f.name) for f in fields(self)}
+        return to_mapping(self)
 
 
 PARAMETER_SETS = {'table2': FurutaParams()}

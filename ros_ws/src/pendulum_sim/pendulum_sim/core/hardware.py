@@ -14,6 +14,7 @@ import dataclasses
 import math
 
 import numpy as np
+from pendulum_common.core.spec import document_fields, field_spec, non_negative, validate
 
 from .batch import coefficients, furuta_rk4_scalar
 from .integrate import rk4_step
@@ -42,54 +43,32 @@ class JointReading:
     effort: np.ndarray
 
 
+@document_fields
 @dataclasses.dataclass(frozen=True)
 class Imperfections:
     """Ways in which the simulated rig behaves like a real one. All off by default.
 
-    Attributes
-    ----------
-    encoder_counts : int
-        Counts per revolution of every encoder (0: exact angles). Velocities are
-        then the finite difference of quantised angles, as a real driver computes.
-    position_noise_std : float
-        White noise on measured angles [rad].
-    velocity_noise_std : float
-        White noise on measured rates [rad/s].
-    actuation_delay : float
-        Delay between a command and its effect [s], rounded to whole periods.
-    command_drop_probability : float
-        Probability that a command is lost before it reaches the amplifier.
-    parameter_mismatch : float
-        Relative spread of the true physical parameters around the nominal ones:
-        each positive scalar field is scaled by a factor drawn uniformly in
-        ``[1 - m, 1 + m]``.
-    seed : int
-        Seed of every random draw (noise, drops, mismatch).
+    With ``encoder_counts`` set, velocities are the finite difference of quantised angles, as
+    a real driver computes them. ``parameter_mismatch`` ``m`` scales each positive scalar
+    physical field by a factor drawn uniformly in ``[1 - m, 1 + m]``. Every field is
+    validated at construction.
     """
 
-    encoder_counts: int = 0
-    position_noise_std: float = 0.0
-    velocity_noise_std: float = 0.0
-    actuation_delay: float = 0.0
-    command_drop_probability: float = 0.0
-    parameter_mismatch: float = 0.0
-    seed: int = 0
+    encoder_counts: int = field_spec(0, range=(0, None), description=(
+        'Counts per revolution of every encoder (0: exact angles)'))
+    position_noise_std: float = non_negative(0.0, 'rad', 'White noise on measured angles')
+    velocity_noise_std: float = non_negative(0.0, 'rad/s', 'White noise on measured rates')
+    actuation_delay: float = field_spec(0.0, unit='s', range=(0.0, 1.0), description=(
+        'Delay between a command and its effect, rounded to whole periods'))
+    command_drop_probability: float = field_spec(0.0, range=(0.0, 1.0), open='high', description=(
+        'Probability that a command is lost before it reaches the amplifier'))
+    parameter_mismatch: float = field_spec(0.0, range=(0.0, 1.0), open='high', description=(
+        'Relative spread of the true physical parameters around the nominal ones'))
+    seed: int = field_spec(0, range=(0, None), description=(
+        'Seed of every random draw (noise, drops, mismatch)'))
 
     def __post_init__(self):
-        limits = {  # name: (lowest, highest, upper bound included)
-            'position_noise_std': (0.0, math.inf, True),
-            'velocity_noise_std': (0.0, math.inf, True),
-            'actuation_delay': (0.0, 1.0, True),
-            'command_drop_probability': (0.0, 1.0, False),
-            'parameter_mismatch': (0.0, 1.0, False),
-        }
-        for name, (lo, hi, closed) in limits.items():
-            v = getattr(self, name)
-            if not (_finite(v) and lo <= v and (v <= hi if closed else v < hi)):
-                raise ValueError(f'imperfections: {name} out of range: {v!r}')
-        if not (self.encoder_counts >= 0 and float(self.encoder_counts).is_integer()):
-            raise ValueError(f'imperfections: encoder_counts must be a whole number >= 0: '
-                             f'{self.encoder_counts!r}')
+        validate(self)
 
 
 def _finite(v):

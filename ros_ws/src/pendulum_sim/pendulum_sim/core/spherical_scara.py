@@ -44,10 +44,18 @@ Outputs (eq. 3): the two SCARA angles and the workspace position of the pendulum
 (:func:`outputs`, :func:`tip_position`).
 """
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 import math
 
 import numpy as np
+from pendulum_common.core.spec import (
+    document_fields,
+    from_mapping,
+    non_negative,
+    positive,
+    to_mapping,
+    validate,
+)
 
 NAME = 'spherical_scara'
 JOINT_NAMES = ('scara_shoulder_joint', 'scara_elbow_joint', 'pendulum_x_joint',
@@ -62,9 +70,6 @@ DH_TABLE = (
     (0.0, 0.0, -math.pi / 2),
     ('l', 0.0, 0.0),
 )
-
-_POSITIVE = ('a1', 'a2', 'J1', 'm2', 'lc2', 'J2', 'mp', 'l', 'lp', 'Jp', 'v_coulomb', 'g')
-_NON_NEGATIVE = ('Jpa', 'V1', 'V2', 'Vp', 'Fc1', 'Fc2')
 
 # u = T_U @ theta': the rates in which the kinetic energy is simplest (phi = theta1 + theta2).
 _T_U = np.array([[1.0, 0.0, 0.0, 0.0], [1.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0],
@@ -100,6 +105,7 @@ def _default_values():
 _D = _default_values()
 
 
+@document_fields
 @dataclass(frozen=True)
 class SphericalScaraParams:
     """Physical parameters of the SCARA arm and spherical pendulum (paper's Table 2 symbols).
@@ -107,65 +113,38 @@ class SphericalScaraParams:
     The paper gives no numbers; the defaults describe a plausible rig (``docs/models.md``).
     The mass of link 1 (``m1`` of the paper) is not a parameter: link 1 turns in the horizontal
     plane about a fixed axis, so only its inertia ``J1`` about that axis enters the dynamics.
-
-    Attributes
-    ----------
-    a1, a2 : float
-        Lengths of SCARA links 1 and 2, joint axis to joint axis [m].
-    J1 : float
-        Inertia of link 1 and everything it carries about the shoulder axis [kg m^2].
-    m2 : float
-        Mass of link 2 [kg].
-    lc2 : float
-        Elbow axis to the centre of mass of link 2 [m].
-    J2 : float
-        Inertia of link 2 about the elbow axis [kg m^2].
-    mp : float
-        Pendulum mass [kg].
-    l : float
-        Pendulum length, pivot to top (the marker the camera sees) [m].
-    lp : float
-        Pivot to pendulum centre of mass (``l / 2`` for a uniform rod) [m].
-    Jp : float
-        Pendulum inertia about its bottom, across the rod [kg m^2].
-    Jpa : float
-        Pendulum inertia about its own axis [kg m^2] (``>= 0``; 0 is the thin-rod limit that
-        the paper's ``M0`` assumes).
-    V1, V2 : float
-        Viscous friction of the shoulder and elbow [N m s/rad].
-    Vp : float
-        Viscous friction of each pendulum joint [N m s/rad] (0 in the paper's eq. 2).
-    Fc1, Fc2 : float
-        Coulomb (dry) friction torque of shoulder and elbow [N m]; 0 switches it off.
-    v_coulomb : float
-        Velocity scale of the ``tanh`` smoothing of the Coulomb friction [rad/s]. A fixed-step
-        integrator needs ``dt`` below about ``2.5 v_coulomb J_min / Fc``.
-    g : float
-        Gravity [m/s^2].
+    ``Jpa = 0`` is the thin-rod limit that the paper's ``M0`` assumes; a fixed-step integrator
+    needs ``dt`` below about ``2.5 v_coulomb J_min / Fc``. Every field is validated at
+    construction.
     """
 
-    a1: float = _D['a1']
-    a2: float = _D['a2']
-    J1: float = _D['J1']
-    m2: float = _D['m2']
-    lc2: float = _D['lc2']
-    J2: float = _D['J2']
-    mp: float = _D['mp']
-    l: float = _D['l']
-    lp: float = _D['lp']
-    Jp: float = _D['Jp']
-    Jpa: float = _D['Jpa']
-    V1: float = 0.15
-    V2: float = 0.08
-    Vp: float = 0.0
-    Fc1: float = 0.0
-    Fc2: float = 0.0
-    v_coulomb: float = 0.01
-    g: float = 9.81
+    a1: float = positive(_D['a1'], 'm', 'Length of SCARA link 1, joint axis to joint axis')
+    a2: float = positive(_D['a2'], 'm', 'Length of SCARA link 2, joint axis to joint axis')
+    J1: float = positive(_D['J1'], 'kg m^2', 'Inertia of link 1 and everything it carries '
+                         'about the shoulder axis')
+    m2: float = positive(_D['m2'], 'kg', 'Mass of link 2')
+    lc2: float = positive(_D['lc2'], 'm', 'Elbow axis to the centre of mass of link 2')
+    J2: float = positive(_D['J2'], 'kg m^2', 'Inertia of link 2 about the elbow axis')
+    mp: float = positive(_D['mp'], 'kg', 'Pendulum mass')
+    l: float = positive(_D['l'], 'm', 'Pendulum length, pivot to top (the marker the camera '
+                        'sees)')
+    lp: float = positive(_D['lp'], 'm', 'Pivot to pendulum centre of mass (l / 2 for a '
+                         'uniform rod)')
+    Jp: float = positive(_D['Jp'], 'kg m^2', 'Pendulum inertia about its bottom, across the rod')
+    Jpa: float = non_negative(_D['Jpa'], 'kg m^2', 'Pendulum inertia about its own axis')
+    V1: float = non_negative(0.15, 'N m s/rad', 'Viscous friction of the shoulder')
+    V2: float = non_negative(0.08, 'N m s/rad', 'Viscous friction of the elbow')
+    Vp: float = non_negative(0.0, 'N m s/rad', "Viscous friction of each pendulum joint (0 in "
+                             "the paper's eq. 2)")
+    Fc1: float = non_negative(0.0, 'N m', 'Coulomb (dry) friction torque of the shoulder '
+                              '(0: off)')
+    Fc2: float = non_negative(0.0, 'N m', 'Coulomb (dry) friction torque of the elbow (0: off)')
+    v_coulomb: float = positive(0.01, 'rad/s', 'Velocity scale of the tanh smoothing of the '
+                                'Coulomb friction')
+    g: float = positive(9.81, 'm/s^2', 'Gravity')
 
     def __post_init__(self):
-        for f in fields(self):
-            _check(type(self).__name__, f.name, getattr(self, f.name))
+        validate(self)
 
     @property
     def n_inputs(self):
@@ -174,16 +153,7 @@ class SphericalScaraParams:
 
     @classmethod
     def from_dict(cls, d):
-        """Build from a mapping, validating every entry.
-
-        Parameters
-        ----------
-        d : mapping
-            Any subset of the field names; missing ones take the defaults.
-
-        Returns
-        -------
-        SphericalScaraParams
+        """Build from a mapping of field names (missing ones take the defaults).
 
         Raises
         ------
@@ -191,32 +161,11 @@ class SphericalScaraParams:
             Unknown key, non-numeric or non-finite value, non-positive length, mass, inertia,
             velocity scale or gravity, negative axial inertia or friction.
         """
-        names = [f.name for f in fields(cls)]
-        unknown = sorted(set(d) - set(names))
-        if unknown:
-            raise ValueError(f'{cls.__name__}: unknown key(s) {unknown}; allowed: {names}')
-        return cls(**{k: _check(cls.__name__, k, v) for k, v in d.items()})
+        return from_mapping(cls, d)
 
     def to_dict(self):
         """Plain ``dict`` of the fields (round-trips through :meth:`from_dict`)."""
-        return {f.name: getattr(self, f.name) for f in fields(self)}
-
-
-def _check(owner, key, value):
-    """Validate one parameter value; raise a one-line ValueError."""
-    if isinstance(value, bool):
-        raise ValueError(f'{owner}: {key} must be a finite number, got {value!r}')
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f'{owner}: {key} must be a number, got {value!r}') from None
-    if not math.isfinite(v):
-        raise ValueError(f'{owner}: {key} must be a finite number, got {value!r}')
-    if key in _POSITIVE and v <= 0.0:
-        raise ValueError(f'{owner}: {key} must be > 0, got {v}')
-    if key in _NON_NEGATIVE and v < 0.0:
-        raise ValueError(f'{owner}: {key} must be >= 0, got {v}')
-    return v
+        return to_mapping(self)
 
 
 PARAMETER_SETS = {

@@ -1,0 +1,1 @@
+"""The parts of :mod:`pendulum_common` that need no ROS: model and controller cores use them."""
