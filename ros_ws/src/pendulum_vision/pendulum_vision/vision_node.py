@@ -9,11 +9,13 @@ The science lives in :mod:`pendulum_vision.core`.
 
 import math
 import os
+import sys
 
 from geometry_msgs.msg import PointStamped
 import numpy as np
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
-import rclpy
+from pendulum_common.node_main import run_node
+from pendulum_common.params import ParameterSpec, declare_all, specs_from_dataclass
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import (
@@ -29,14 +31,19 @@ from std_msgs.msg import String
 from pendulum_vision.core.calibration import MODELS, CalibrationError, CalibrationStore
 from pendulum_vision.core.detection import DetectorConfig, detect_marker
 
-_DETECTOR_PARAMS = {
-    'threshold': (140, 'marker grey-level threshold 1..255; 0 = automatic'),
-    'min_area': (12, 'smallest accepted marker area [px]'),
-    'max_area': (20000, 'largest accepted marker area [px]'),
-    'ambiguity_ratio': (0.2, 'second blob above this fraction of the first: ambiguous'),
-    'merge_radius': (40.0, 'pieces within this radius [px] are one occluded marker'),
-    'min_fill': (0.75, 'fill ratio below which the marker counts as occluded'),
-}
+PARAMETERS = [
+    ParameterSpec('calibration_file', '', 'calibration YAML loaded at start and written by the '
+                  'calibrate service'),
+    ParameterSpec('model', 'affine', 'default model of the calibrate service', choices=MODELS),
+    ParameterSpec('min_points', 3, 'fewest points the calibrate service accepts (25 by the '
+                  'paper)', range=(3, math.inf)),
+]
+# The detector's tunables the node exposes, with the units and ranges DetectorConfig enforces.
+_DETECTOR_NAMES = ('threshold', 'min_area', 'max_area', 'ambiguity_ratio', 'merge_radius',
+                   'min_fill')
+DETECTOR_PARAMETERS = [s for s in specs_from_dataclass(DetectorConfig)
+                       if s.name in _DETECTOR_NAMES]
+_DETECTOR_PARAMS = {s.name: s.default for s in DETECTOR_PARAMETERS}
 
 
 def image_to_array(msg):
@@ -54,15 +61,8 @@ class VisionNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('vision', **kwargs)
-        self.declare_parameter('calibration_file', '', ParameterDescriptor(
-            description='calibration YAML loaded at start and written by the calibrate service'))
-        self.declare_parameter('model', 'affine', ParameterDescriptor(
-            description=f'default model of the calibrate service, one of {MODELS}'))
-        self.declare_parameter('min_points', 3, ParameterDescriptor(
-            description='fewest points the calibrate service accepts (>= 3; 25 by the paper)'))
-        for name, (default, desc) in _DETECTOR_PARAMS.items():
-            self.declare_parameter(name, default, ParameterDescriptor(description=desc))
-        self._config = self._detector_config({})
+        declare_all(self, PARAMETERS + DETECTOR_PARAMETERS)
+        self._config = self._detector_config({})  # ValueError: one line, exit 2 (run_node)
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         self.store = CalibrationStore()
@@ -99,13 +99,13 @@ class VisionNode(Node):
     def _detector_config(self, overrides):
         values = {n: self.get_parameter(n).value for n in _DETECTOR_PARAMS}
         values.update(overrides)
-        return DetectorConfig(**values).validate()
+        return DetectorConfig(**values)
 
     def _on_set_parameters(self, params):
         overrides = {}
         for p in params:
             if p.name in _DETECTOR_PARAMS:
-                default = _DETECTOR_PARAMS[p.name][0]
+                default = _DETECTOR_PARAMS[p.name]
                 if p.type_ not in (Parameter.Type.INTEGER, Parameter.Type.DOUBLE):
                     return SetParametersResult(successful=False, reason=f'{p.name}: not a number')
                 overrides[p.name] = type(default)(p.value)
@@ -198,17 +198,9 @@ class VisionNode(Node):
 
 
 def main(args=None):
-    """Run the vision node until interrupted."""
-    rclpy.init(args=args)
-    node = VisionNode()
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    """Run the vision node until interrupted; bad parameters end it with status 2 and one line."""
+    return run_node('vision', VisionNode, args)
 
 
 if __name__ == '__main__':
-    main()
+    sys.exit(main())

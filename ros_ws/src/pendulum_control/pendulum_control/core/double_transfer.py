@@ -24,10 +24,18 @@ until the machine is stopped; ``hold_time`` reports how long). The paper's two-s
 ``(theta1, theta1')`` are near Up-Down; the robust link-1 law acts always.
 """
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 import math
 
 import numpy as np
+from pendulum_common.core.spec import (
+    document_fields,
+    field_spec,
+    from_mapping,
+    positive,
+    to_mapping,
+    validate,
+)
 from pendulum_sim.core import double_furuta as df
 
 from pendulum_control.core import double_control as dc
@@ -55,57 +63,57 @@ DEFAULT_CHAINS = {
 }
 
 
+@document_fields
 @dataclass(frozen=True)
 class DoubleConfig:
-    """Tunables of the transfer machine (SI units). Ranges are checked by :meth:`from_dict`."""
+    """Tunables of the transfer machine (SI units), validated at construction."""
 
-    v_max: float = 60.0          # [rad/s^2] arm acceleration limit of every law
-    k_e1: float = 200.0          # [(rad/s^2)/(J rad/s)] link-1 energy gain (path 11)
-    kick: float = 8.0            # [rad/s^2] start of the swing from rest
-    v_swing: float = 15.0        # [rad/s^2] arm acceleration limit of the swing-up
-    k_arm: float = 0.5           # [1/s] arm-rate damping during the swing-up
-    capture_ud: float = 0.35     # [rad] |theta1| window for the UD capture
-    k_tilt: float = 100.0        # [rad/(J rad/s)] link-2 energy law as a tilt of link 1
-    tilt_max: float = 0.2        # [rad] limit of that tilt
-    lead: float = 0.15           # [s] phase lead of the tilt law
-    k_e2: float = 1.0e5          # [(rad/s^2)/J^2] link-2 energy gain (paths 9, 13, 15, 16)
-    v_e2_max: float = 25.0       # [rad/s^2] limit of the link-2 energy term
-    alpha_uu: float = 0.01       # [J] U2d = 2 m2 g l2 + alpha_uu on the way to UU
-    alpha_lc: float = 0.08       # [J] the limit cycle's scalar parameter (sets its period)
-    near_ud: float = 0.8         # [rad] two-step rule: energy law while |th1| + 0.2|th1'| < it
-    capture_uu: float = 0.35     # [rad] |theta2| window for the UU capture
-    capture_uu_v: float = 100.0  # UU capture: LQR cost-to-go e'Pe below it (arm excluded)
-    gamma: float = 100.0         # H-infinity level of the robust link-1 design
-    r_robust: float = 0.1        # control weight of the robust link-1 design
-    dwell: float = 2.0           # [s] hold at an intermediate target before the next leg
-    settle_tol: float = 0.1      # [rad] |theta1|, |theta2| errors counted as "at the target"
-    lc_turns: int = 3            # full rotations of link 2 that make the limit cycle "reached"
-    leg_timeout: float = 60.0    # [s] a leg not done by then aborts the transfer
-    arm_rate_max: float = 40.0   # [rad/s] arm faster than this: recover (swing up again)
-    max_recoveries: int = 3      # link-1 recoveries allowed per transfer
+    v_max: float = positive(60.0, 'rad/s^2', 'Arm acceleration limit of every law')
+    k_e1: float = positive(200.0, '(rad/s^2)/(J rad/s)', 'Link-1 energy gain (path 11)')
+    kick: float = positive(8.0, 'rad/s^2', 'Start of the swing from rest')
+    v_swing: float = positive(15.0, 'rad/s^2', 'Arm acceleration limit of the swing-up')
+    k_arm: float = positive(0.5, '1/s', 'Arm-rate damping during the swing-up')
+    capture_ud: float = positive(0.35, 'rad', '|theta1| window for the UD capture')
+    k_tilt: float = positive(100.0, 'rad/(J rad/s)', 'Link-2 energy law as a tilt of link 1')
+    tilt_max: float = positive(0.2, 'rad', 'Limit of that tilt')
+    lead: float = positive(0.15, 's', 'Phase lead of the tilt law')
+    k_e2: float = positive(1.0e5, '(rad/s^2)/J^2', 'Link-2 energy gain (paths 9, 13, 15, 16)')
+    v_e2_max: float = positive(25.0, 'rad/s^2', 'Limit of the link-2 energy term')
+    alpha_uu: float = positive(0.01, 'J', 'U2d = 2 m2 g l2 + alpha_uu on the way to UU')
+    alpha_lc: float = positive(0.08, 'J', "The limit cycle's scalar parameter (sets its period)")
+    near_ud: float = positive(0.8, 'rad', "Two-step rule: energy law while |th1| + 0.2|th1'| is "
+                          'below it')
+    capture_uu: float = positive(0.35, 'rad', '|theta2| window for the UU capture')
+    capture_uu_v: float = positive(100.0, '', "UU capture: LQR cost-to-go e'Pe below it (arm "
+                               'excluded)')
+    gamma: float = positive(100.0, '', 'H-infinity level of the robust link-1 design')
+    r_robust: float = positive(0.1, '', 'Control weight of the robust link-1 design')
+    dwell: float = positive(2.0, 's', 'Hold at an intermediate target before the next leg')
+    settle_tol: float = positive(0.1, 'rad', '|theta1|, |theta2| errors counted as at the target')
+    lc_turns: int = field_spec(3, range=(1, None), description=(
+        'Full rotations of link 2 that make the limit cycle reached'))
+    leg_timeout: float = positive(60.0, 's', 'A leg not done by then aborts the transfer')
+    arm_rate_max: float = positive(40.0, 'rad/s', 'Arm faster than this: recover (swing up again)')
+    max_recoveries: int = field_spec(3, range=(0, None), description=(
+        'Link-1 recoveries allowed per transfer'))
+
+    def __post_init__(self):
+        validate(self)
 
     @classmethod
     def from_dict(cls, d):
-        names = {f.name: f for f in fields(cls)}
-        unknown = sorted(set(d) - set(names))
-        if unknown:
-            raise ValueError(f'DoubleConfig: unknown key(s) {unknown}')
-        out = {}
-        for k, v in d.items():
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise ValueError(f'DoubleConfig: {k} must be a finite number, got {v!r}')
-            if k in ('lc_turns', 'max_recoveries'):
-                if int(v) != v or v < (1 if k == 'lc_turns' else 0):
-                    raise ValueError(f'DoubleConfig: {k} must be a whole number, got {v}')
-                out[k] = int(v)
-            elif v <= 0.0:
-                raise ValueError(f'DoubleConfig: {k} must be > 0, got {v}')
-            else:
-                out[k] = float(v)
-        return cls(**out)
+        """Build from a mapping of field names (missing ones take defaults).
+
+        Raises
+        ------
+        ValueError
+            Unknown key, or a value out of its range (the message names the field).
+        """
+        return from_mapping(cls, d)
 
     def to_dict(self):
-        return {f.name: getattr(self, f.name) for f in fields(self)}
+        """Plain ``dict`` of the fields."""
+        return to_mapping(self)
 
 
 def parse_path(path, start=None, target=None):

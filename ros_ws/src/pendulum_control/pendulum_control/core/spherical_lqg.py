@@ -34,10 +34,11 @@ Design (documented in ``docs/spherical_balance.md``):
 Nothing here imports rclpy. Units: SI, radians; states are deviations from ``theta0``.
 """
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 import math
 
 import numpy as np
+from pendulum_common.core.spec import document_fields, from_mapping, positive, to_mapping, validate
 from pendulum_sim.core import spherical_scara as model
 import scipy.linalg
 
@@ -46,58 +47,44 @@ JOINT_ROWS = (0, 1)
 TIP_ROWS = (2, 3)
 
 
+@document_fields
 @dataclass(frozen=True)
 class SphericalLqgConfig:
-    """Weights and noise levels of the design (all positive).
+    """Weights and noise levels of the design (all positive), validated at construction.
 
-    Attributes
-    ----------
-    q_arm, q_pendulum : float
-        LQ weights on the SCARA angle and pendulum angle deviations [1/rad^2].
-    q_arm_rate, q_pendulum_rate : float
-        LQ weights on the rates [1/(rad/s)^2].
-    r_effort : float
-        LQ weight on each torque [1/(N m)^2].
-    torque_noise : float
-        Process noise: white torque disturbance on every joint [N m] (std per period).
-    joint_noise : float
-        Nominal encoder noise [rad] (std). Deliberately above a real encoder's: with a tiny
-        value the joint-only filter infers the pendulum from the arm's reaction with gains
-        of ~750 (rad per rad), which turns sub-encoder noise into mrad of pendulum error.
-    tip_noise : float
-        Camera tip position noise [m] (std).
-    max_effort : float
-        Saturation of the regulator's torques [N m].
+    ``joint_noise`` is deliberately above a real encoder's: with a tiny value the joint-only
+    filter infers the pendulum from the arm's reaction with gains of ~750 (rad per rad),
+    which turns sub-encoder noise into mrad of pendulum error.
     """
 
-    q_arm: float = 50.0
-    q_pendulum: float = 400.0
-    q_arm_rate: float = 1.0
-    q_pendulum_rate: float = 5.0
-    r_effort: float = 1.0
-    torque_noise: float = 0.05
-    joint_noise: float = 1e-3
-    tip_noise: float = 5e-4
-    max_effort: float = 20.0
+    q_arm: float = positive(50.0, '1/rad^2', 'LQ weight on the SCARA angle deviations')
+    q_pendulum: float = positive(400.0, '1/rad^2', 'LQ weight on the pendulum angle deviations')
+    q_arm_rate: float = positive(1.0, '1/(rad/s)^2', 'LQ weight on the SCARA rates')
+    q_pendulum_rate: float = positive(5.0, '1/(rad/s)^2', 'LQ weight on the pendulum rates')
+    r_effort: float = positive(1.0, '1/(N m)^2', 'LQ weight on each torque')
+    torque_noise: float = positive(0.05, 'N m', 'Process noise: white torque disturbance on '
+                                   'every joint (std per period)')
+    joint_noise: float = positive(1e-3, 'rad', 'Nominal encoder noise (std)')
+    tip_noise: float = positive(5e-4, 'm', 'Camera tip position noise (std)')
+    max_effort: float = positive(20.0, 'N m', "Saturation of the regulator's torques")
 
     def __post_init__(self):
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
-                    or v <= 0:
-                raise ValueError(f'SphericalLqgConfig: {f.name} must be a positive finite '
-                                 f'number, got {v!r}')
+        validate(self)
 
     @classmethod
     def from_dict(cls, d):
-        names = [f.name for f in fields(cls)]
-        unknown = sorted(set(d) - set(names))
-        if unknown:
-            raise ValueError(f'SphericalLqgConfig: unknown key(s) {unknown}; allowed: {names}')
-        return cls(**{k: float(v) for k, v in d.items()})
+        """Build from a mapping of field names (missing ones take defaults).
+
+        Raises
+        ------
+        ValueError
+            Unknown key, or a value that is not a positive finite number.
+        """
+        return from_mapping(cls, d)
 
     def to_dict(self):
-        return {f.name: getattr(self, f.name) for f in fields(self)}
+        """Plain ``dict`` of the fields."""
+        return to_mapping(self)
 
 
 def continuous_model(p):

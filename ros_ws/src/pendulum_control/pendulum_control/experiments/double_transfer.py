@@ -16,7 +16,12 @@ import math
 import threading
 
 import numpy as np
-from pendulum_common.params import ParameterSpec, declare_all, validate_change
+from pendulum_common.params import (
+    ParameterSpec,
+    declare_all,
+    specs_from_dataclass,
+    validate_change,
+)
 from pendulum_common.qos import COMMAND_PUBLISHER_QOS, STATE_QOS, STATUS_PUBLISHER_QOS
 from pendulum_msgs.action import StateTransfer
 from pendulum_msgs.msg import ControllerStatus, JointCommand
@@ -37,6 +42,8 @@ PARAMETERS = [
     ParameterSpec('autostart_path', '', "Start this chain at once ('' = wait for a goal)",
                   read_only=True),
 ]
+# The machine's tunables, with the units and ranges DoubleConfig enforces; read on arming.
+DOUBLE_PARAMETERS = specs_from_dataclass(DoubleConfig, prefix='double.')
 
 
 class DoubleTransferExperiment:
@@ -46,9 +53,7 @@ class DoubleTransferExperiment:
 
     def __init__(self, node):
         self.node = node
-        declare_all(node, PARAMETERS)
-        for name, value in DoubleConfig().to_dict().items():
-            node.declare_parameter(f'double.{name}', value)
+        declare_all(node, PARAMETERS + DOUBLE_PARAMETERS)
         self.model = make_params(double_furuta, node.get_parameter('parameter_set').value)
         self.config = self._read_config()
         node.add_on_set_parameters_callback(self._on_set_parameters)
@@ -78,8 +83,8 @@ class DoubleTransferExperiment:
 
     # -- parameters ------------------------------------------------------------------------
     def _read_config(self, changes=None):
-        values = {n: self.node.get_parameter(f'double.{n}').value
-                  for n in DoubleConfig().to_dict()}
+        values = {s.name[len('double.'):]: self.node.get_parameter(s.name).value
+                  for s in DOUBLE_PARAMETERS}
         values.update(changes or {})
         return DoubleConfig.from_dict(values)
 

@@ -13,7 +13,12 @@ is the plant's business: its watchdog zeroes the effort.
 import math
 import threading
 
-from pendulum_common.params import ParameterSpec, declare_all, validate_change
+from pendulum_common.params import (
+    ParameterSpec,
+    declare_all,
+    specs_from_dataclass,
+    validate_change,
+)
 from pendulum_common.qos import COMMAND_PUBLISHER_QOS, LATCHED_QOS, STATE_QOS, STATUS_PUBLISHER_QOS
 from pendulum_msgs.action import GolfSwing as GolfSwingAction
 from pendulum_msgs.msg import ControllerStatus, GolfImpact, JointCommand, PlantStatus
@@ -34,6 +39,8 @@ PARAMETERS = [
     ParameterSpec('result_after_impact', 2.0, 'Report the swing result this long after the '
                   'impact if follow-through has not finished [s]', range=(0.0, 60.0)),
 ]
+# The swing's tunables, with the units and ranges GolfConfig enforces; read on arming.
+GOLF_PARAMETERS = specs_from_dataclass(GolfConfig, prefix='golf.')
 
 
 class GolfExperiment:
@@ -43,9 +50,7 @@ class GolfExperiment:
 
     def __init__(self, node):
         self.node = node
-        declare_all(node, PARAMETERS)
-        for name, value in GolfConfig().to_dict().items():
-            node.declare_parameter(f'golf.{name}', value)
+        declare_all(node, PARAMETERS + GOLF_PARAMETERS)
         self.model = make_params(furuta, self.node.get_parameter('parameter_set').value)
         self.config = self._read_config()  # raises ValueError with the field and its range
         self.node.add_on_set_parameters_callback(self._on_set_parameters)
@@ -83,8 +88,8 @@ class GolfExperiment:
 
     # -- parameters ----------------------------------------------------------
     def _read_config(self, changes=None):
-        values = {name: self.node.get_parameter(f'golf.{name}').value for name in GolfConfig()
-                  .to_dict()}
+        values = {s.name[len('golf.'):]: self.node.get_parameter(s.name).value
+                  for s in GOLF_PARAMETERS}
         values.update(changes or {})
         return GolfConfig.from_dict(values)
 

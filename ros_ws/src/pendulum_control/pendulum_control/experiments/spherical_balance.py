@@ -23,7 +23,7 @@ import time
 
 from geometry_msgs.msg import PointStamped
 import numpy as np
-from pendulum_common.params import ParameterSpec, declare_all
+from pendulum_common.params import ParameterSpec, declare_all, specs_from_dataclass
 from pendulum_common.qos import COMMAND_PUBLISHER_QOS, STATE_QOS, STATUS_PUBLISHER_QOS
 from pendulum_msgs.msg import ControllerStatus, JointCommand
 from pendulum_sim.core import spherical_scara
@@ -54,6 +54,9 @@ PARAMETERS = [
     ParameterSpec('camera_sync_timeout', 2.0, 'Wall time a state waits for its tip reading [s]',
                   range=(0.001, 60.0), read_only=True),
 ]
+# The design's weights and noise levels, with the units and ranges SphericalLqgConfig
+# enforces; read once, at start (the design is computed then).
+LQG_PARAMETERS = specs_from_dataclass(SphericalLqgConfig, prefix='lqg.', read_only=True)
 
 
 class SphericalBalanceExperiment:
@@ -63,13 +66,11 @@ class SphericalBalanceExperiment:
 
     def __init__(self, node):
         self.node = node
-        declare_all(node, PARAMETERS)
-        for key, value in SphericalLqgConfig().to_dict().items():
-            node.declare_parameter(f'lqg.{key}', value)
+        declare_all(node, PARAMETERS + LQG_PARAMETERS)
         g = lambda n: node.get_parameter(n).value  # noqa: E731
         self.model = make_params(spherical_scara, g('parameter_set'))
         self.config = SphericalLqgConfig.from_dict(
-            {k: node.get_parameter(f'lqg.{k}').value for k in SphericalLqgConfig().to_dict()})
+            {s.name[len('lqg.'):]: g(s.name) for s in LQG_PARAMETERS})
         self.period = g('period')
         self.balancer = SphericalBalancer(self.model, self.period, 1.0 / g('camera_rate'),
                                           self.config, history_s=g('history'))

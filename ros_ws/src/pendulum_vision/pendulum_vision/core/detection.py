@@ -23,67 +23,52 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
+from pendulum_common.core.spec import document_fields, field_spec, validate
 
 
+@document_fields
 @dataclass(frozen=True)
 class DetectorConfig:
-    """Tuning of :func:`detect_marker`.
+    """Tuning of :func:`detect_marker`, validated at construction.
 
-    Parameters
-    ----------
-    threshold : int
-        Grey level separating marker from background (1-255); ``0`` selects an automatic
-        threshold half-way between the frame's median (background) and its peak, provided the
-        peak stands ``min_contrast`` above the median.  (Otsu's method does not fit: the marker
-        is a few hundred pixels of a 300 000-pixel frame, and Otsu splits the background.)
-    min_contrast : int
-        Peak-over-median grey levels required by the automatic threshold.
-    min_area, max_area : int
-        Accepted blob area [px].
-    ambiguity_ratio : float
-        A second candidate larger than this fraction of the largest one makes the frame ambiguous.
-    merge_radius : float
-        Candidates all inside a circle of this radius [px] are treated as one occluded marker.
-    min_fill : float
-        Blob area over its enclosing circle area below which the blob counts as occluded and the
-        centre is fitted to the visible rim.
-    min_inlier_fraction : float
-        Fraction of the outline the rim circle must explain for an occluded marker to be accepted.
-    max_rim_deviation : float
-        Largest distance [px] of a rim pixel from the median rim radius for a whole marker.
-    min_arc : float
-        Angle [rad] of the rim the circle's inliers must span (pi: at least half the rim seen).
+    ``threshold = 0`` selects an automatic threshold half-way between the frame's median
+    (background) and its peak, provided the peak stands ``min_contrast`` above the median.
+    (Otsu's method does not fit: the marker is a few hundred pixels of a 300 000-pixel frame,
+    and Otsu splits the background.) ``min_area < max_area`` is required too.
     """
 
-    threshold: int = 140
-    min_area: int = 12
-    max_area: int = 20000
-    ambiguity_ratio: float = 0.2
-    merge_radius: float = 40.0
-    min_fill: float = 0.75
-    min_inlier_fraction: float = 0.5
-    max_rim_deviation: float = 1.5
-    min_arc: float = np.pi
-    min_contrast: int = 50
+    threshold: int = field_spec(140, range=(0, 255), description=(
+        'Grey level separating marker from background (1-255); 0 = automatic'))
+    min_area: int = field_spec(12, unit='px', range=(1, None), description=(
+        'Smallest accepted marker area'))
+    max_area: int = field_spec(20000, unit='px', range=(1, None), description=(
+        'Largest accepted marker area'))
+    ambiguity_ratio: float = field_spec(0.2, range=(0.0, 1.0), open='low', description=(
+        'A second candidate above this fraction of the largest makes the frame ambiguous'))
+    merge_radius: float = field_spec(40.0, unit='px', range=(0.0, None), description=(
+        'Candidates all inside a circle of this radius are one occluded marker'))
+    min_fill: float = field_spec(0.75, range=(0.0, 1.0), open='low', description=(
+        'Blob area over its enclosing circle area below which the marker counts as occluded '
+        'and its centre is fitted to the visible rim'))
+    min_inlier_fraction: float = field_spec(0.5, range=(0.0, 1.0), open='low', description=(
+        'Fraction of the outline the rim circle must explain for an occluded marker'))
+    max_rim_deviation: float = field_spec(1.5, unit='px', range=(0.0, None), open='low',
+                                          description=('Largest distance of a rim pixel from '
+                                                       'the median rim radius, whole marker'))
+    min_arc: float = field_spec(np.pi, unit='rad', range=(0.0, 2 * np.pi), open='low',
+                                description=("Angle of the rim the circle's inliers must span "
+                                             '(pi: at least half the rim seen)'))
+    min_contrast: int = field_spec(50, range=(0, 255), description=(
+        'Peak-over-median grey levels required by the automatic threshold'))
+
+    def __post_init__(self):
+        validate(self)
+        if not self.min_area < self.max_area:
+            raise ValueError(f'DetectorConfig: need min_area < max_area, got {self.min_area}, '
+                             f'{self.max_area}')
 
     def validate(self):
-        """Raise ``ValueError`` on an inconsistent configuration."""
-        if not 0 <= int(self.threshold) <= 255:
-            raise ValueError(f'threshold must be in [0, 255], got {self.threshold}')
-        if not 1 <= self.min_area < self.max_area:
-            raise ValueError(f'need 1 <= min_area < max_area, got {self.min_area}, {self.max_area}')
-        if not 0.0 < self.ambiguity_ratio <= 1.0:
-            raise ValueError(f'ambiguity_ratio must be in (0, 1], got {self.ambiguity_ratio}')
-        if self.merge_radius < 0:
-            raise ValueError(f'merge_radius must be >= 0, got {self.merge_radius}')
-        if not 0.0 < self.min_fill <= 1.0 or not 0.0 < self.min_inlier_fraction <= 1.0:
-            raise ValueError('min_fill and min_inlier_fraction must be in (0, 1]')
-        if self.max_rim_deviation <= 0:
-            raise ValueError(f'max_rim_deviation must be > 0, got {self.max_rim_deviation}')
-        if not 0.0 < self.min_arc <= 2 * np.pi:
-            raise ValueError(f'min_arc must be in (0, 2 pi], got {self.min_arc}')
-        if not 0 <= self.min_contrast <= 255:
-            raise ValueError(f'min_contrast must be in [0, 255], got {self.min_contrast}')
+        """The configuration itself (it is validated at construction; kept for callers)."""
         return self
 
 
