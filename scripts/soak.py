@@ -289,9 +289,9 @@ def run(args):
                 cancel = {}
 
                 def idle(res=res, handle=handle, accepted_at=accepted_at, cancel=cancel):
-                    # The controller does not watch the plant's faults: a latched fault (a
-                    # watchdog trip) leaves it swinging at nothing until a phase times out.
-                    # Cancel the goal then, and count the shot as failed.
+                    # The controller ends a swing itself on a latched plant fault (a watchdog
+                    # trip); cancelling the goal is the backstop should its result be late.
+                    # Either way the shot counts as failed, with the fault as the reason.
                     sample()
                     st = soak.plant_status
                     if (not cancel and st is not None and st.fault

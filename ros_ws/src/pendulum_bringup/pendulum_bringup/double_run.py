@@ -10,6 +10,7 @@ import math
 import pathlib
 import threading
 
+from pendulum_common.core.stamps import to_seconds
 from pendulum_common.qos import STATE_QOS
 from pendulum_msgs.action import StateTransfer
 from pendulum_msgs.msg import ControllerStatus
@@ -35,12 +36,12 @@ class Observer:
 
     def _on_state(self, msg):
         with self.lock:
-            self.t.append(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
+            self.t.append(to_seconds(msg.header.stamp))
             self.x.append([*msg.position[:3], *msg.velocity[:3]])
 
     def _on_status(self, msg):
         with self.lock:
-            self.status_t.append(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
+            self.status_t.append(to_seconds(msg.header.stamp))
             self.phase.append(msg.phase)
 
     def phase_entries(self):

@@ -8,12 +8,9 @@ import math
 import pathlib
 
 import numpy as np
+from pendulum_common.core.stamps import to_seconds
 from pendulum_sim.core import furuta
 from pendulum_sim.core.ball_flight import COEFFICIENT_MODELS, fly
-
-
-def _t(stamp):
-    return stamp.sec + stamp.nanosec * 1e-9
 
 
 class GolfData:
@@ -28,13 +25,13 @@ class GolfData:
 
     # -- filling -------------------------------------------------------------
     def add_state(self, msg):
-        self.t.append(_t(msg.header.stamp))
+        self.t.append(to_seconds(msg.header.stamp))
         self.q.append(tuple(msg.position[:2]))
         self.dq.append(tuple(msg.velocity[:2]))
         self.effort.append(msg.effort[0] if len(msg.effort) else 0.0)
 
     def add_status(self, msg):
-        self.status_t.append(_t(msg.header.stamp))
+        self.status_t.append(to_seconds(msg.header.stamp))
         self.phase.append(msg.phase)
         self.energy.append(msg.energy)
         self.energy_ref.append(msg.energy_reference)
@@ -87,7 +84,8 @@ class GolfData:
         out_dir = pathlib.Path(out_dir)
         out_dir.mkdir(parents=True, exist_ok=True)
         t, x = self.arrays()
-        t_imp = (_t(self.impact.header.stamp) - self.t[0]) if self.impact and self.t else None
+        t_imp = ((to_seconds(self.impact.header.stamp) - self.t[0]) if self.impact and self.t
+                 else None)
         paths = []
 
         def save(fig, name):

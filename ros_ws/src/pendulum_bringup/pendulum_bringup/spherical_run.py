@@ -25,6 +25,7 @@ from geometry_msgs.msg import PointStamped
 from lifecycle_msgs.msg import Transition
 from lifecycle_msgs.srv import ChangeState
 import numpy as np
+from pendulum_common.core.stamps import to_seconds
 from pendulum_common.qos import STATE_QOS
 from pendulum_msgs.msg import ControllerStatus
 from pendulum_msgs.srv import Calibrate
@@ -56,10 +57,6 @@ NODES = [
 ORCHESTRATOR_DEFAULTS = {'balance_s': 30.0, 'settle_s': 5.0, 'grid_n': 5, 'grid_half_width': 0.1}
 
 
-def _t(stamp):
-    return stamp.sec + stamp.nanosec * 1e-9
-
-
 class SphericalData:
     """The run's time series (plant time): true angles, estimates, tip readings."""
 
@@ -73,20 +70,20 @@ class SphericalData:
         if len(msg.position) != 4:
             return  # not the spherical plant's (another run on the same ROS domain?)
         with self.lock:
-            self.t.append(_t(msg.header.stamp))
+            self.t.append(to_seconds(msg.header.stamp))
             self.q.append(tuple(msg.position[:4]))
             self.effort.append(tuple(msg.effort[:2]) if len(msg.effort) >= 2 else (0.0, 0.0))
 
     def add_status(self, msg):
         with self.lock:
-            self.status_t.append(_t(msg.header.stamp))
+            self.status_t.append(to_seconds(msg.header.stamp))
             self.rho.append(tuple(msg.rho[:4]) if len(msg.rho) >= 4 else (math.nan,) * 4)
             self.phase.append(msg.phase)
             self.tip_age.append(msg.sigma)
 
     def add_tip(self, msg):
         with self.lock:
-            self.tip_t.append(_t(msg.header.stamp))
+            self.tip_t.append(to_seconds(msg.header.stamp))
             self.tip_xy.append((msg.point.x, msg.point.y))
 
     def last_time(self):

@@ -19,12 +19,13 @@ instead of a full-frame Gaussian draw; the marker patch is drawn exactly like
 """
 
 from collections import deque
+import sys
 
 from builtin_interfaces.msg import Time as TimeMsg
 import numpy as np
+from pendulum_common.core.stamps import to_seconds
+from pendulum_common.node_main import run_node
 from pendulum_common.params import ParameterSpec, declare_all
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CameraInfo, Image, JointState
@@ -68,10 +69,6 @@ IMAGE_QOS = QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE,
                        history=HistoryPolicy.KEEP_LAST)
 
 
-def stamp_to_sec(stamp):
-    return stamp.sec + stamp.nanosec * 1e-9
-
-
 class CameraNode(Node):
     """Renders the pendulum top seen from above, in plant time, with a latency."""
 
@@ -104,7 +101,7 @@ class CameraNode(Node):
         self.states += 1
         if len(msg.position) < 4:
             return
-        t = stamp_to_sec(msg.header.stamp)
+        t = to_seconds(msg.header.stamp)
         if self._next is None or t < self._next - 10 * self.period or \
                 t > self._next + 10 * self.period:
             self._next = t  # first state, a reset or a jump: re-phase the exposures
@@ -138,23 +135,9 @@ class CameraNode(Node):
 
 
 def main(args=None):
-    """Entry point of ``ros2 run pendulum_sim camera``."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = CameraNode()
-        rclpy.spin(node)
-    except ValueError as exc:
-        import sys
-        print(f'camera: error: {exc}', file=sys.stderr)
-        raise SystemExit(2) from None
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    """Entry point of ``ros2 run pendulum_sim camera``; bad parameters: one line, exit 2."""
+    return run_node('camera', CameraNode, args)
 
 
 if __name__ == '__main__':
-    main()
+    sys.exit(main())

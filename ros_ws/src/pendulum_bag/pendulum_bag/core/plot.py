@@ -5,6 +5,8 @@ start of the recording, one line per joint name. The experiment-specific figures
 are drawn elsewhere; this is the quick look at any recording.
 """
 
+from pendulum_common.core.stamps import to_nanoseconds
+
 from .errors import BagError
 from .paths import confined_path, topic_file_name
 from .reader import BagReader
@@ -33,7 +35,7 @@ def joint_state_series(path, topics=None):
     for msg, value in reader.decoded(topics=topics, log_time_order=True):
         if msg.type_name != JOINT_STATE:
             continue
-        stamp = value.header.stamp.sec * 1_000_000_000 + value.header.stamp.nanosec
+        stamp = to_nanoseconds(value.header.stamp)
         t_ns = stamp if stamp > 0 else msg.log_time_ns
         if t0 is None:
             t0 = t_ns
