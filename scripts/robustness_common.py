@@ -1,8 +1,8 @@
 """What the three robustness scripts share: the rig's imperfections, the worker pool, the report.
 
-The imperfections are issue 9's: model parameters off by up to +-10 %, 2048-count encoders,
-measurement noise, 1 % dropped commands, 1 ms extra delay, all drawn from one seed per run by
-:class:`pendulum_sim.core.hardware.SimulatedPlant`.
+The imperfections are those a real rig would add: model parameters off by up to +-10 %,
+2048-count encoders, measurement noise, 1 % dropped commands, 1 ms extra delay, all drawn from
+one seed per run by :class:`pendulum_sim.core.hardware.SimulatedPlant`.
 """
 
 import json

@@ -17,7 +17,7 @@ Run (inside the stack's environment)::
 
 After a result the controller keeps commanding (follow-through) until it sees the reset in the
 state stream and disarms. A command it computed for the last state before the reset can arrive
-after the reset; the plant rejects it (it answers a pre-reset state), so it no longer re-arms
+after the reset; the plant rejects it (it answers a pre-reset state), so it does not re-arm
 the watchdog. A trip after a reset would still be counted "at reset" and cleared with one more
 reset; trips between a goal's acceptance and its result are "during swings".
 """
