@@ -40,11 +40,35 @@ def test_plant_refuses_bad_parameters(args, expected):
     (['-p', 'experiment:=dance'], 'experiment must be one of'),
     (['-p', 'golf.kd:=1.0'], 'kd'),
     (['-p', 'golf.alpha:=-3.0'], 'alpha'),
+    # An open bound ROS's closed descriptor range lets through: the dataclass refuses it.
+    (['-p', 'golf.alpha:=0.0'], 'alpha must be in (0, 200] rad/s^2; got 0.0'),
+    (['-p', 'experiment:=double_transfer', '-p', 'double.kick:=0.0'], 'kick must be > 0'),
+    (['-p', 'experiment:=double_transfer', '-p', 'double.lc_turns:=0'], 'double.lc_turns'),
+    (['-p', 'experiment:=spherical_balance', '-p', 'lqg.r_effort:=-1.0'], 'lqg.r_effort'),
 ])
 def test_controller_refuses_bad_parameters(args, expected):
     result = run('pendulum_control', 'controller', '--ros-args', *args)
     assert result.returncode == 2
     assert expected in error_line(result, 'controller')
+
+
+@pytest.mark.parametrize('args,expected', [
+    (['-p', 'threshold:=300'], 'threshold'),
+    (['-p', 'min_fill:=0.0'], 'min_fill must be in (0, 1]'),
+    (['-p', 'min_area:=500', '-p', 'max_area:=100'], 'min_area < max_area'),
+    (['-p', 'model:=bogus'], 'model must be one of'),
+    (['-p', 'min_area:=many'], 'min_area'),
+])
+def test_vision_refuses_bad_parameters(args, expected):
+    result = run('pendulum_vision', 'vision', '--ros-args', *args)
+    assert result.returncode == 2
+    assert expected in error_line(result, 'vision')
+
+
+def test_camera_refuses_bad_parameters():
+    result = run('pendulum_sim', 'camera', '--ros-args', '-p', 'rate:=-5.0')
+    assert result.returncode == 2
+    assert 'rate' in error_line(result, 'camera')
 
 
 @pytest.mark.parametrize('text', ['plant: [', 'plant:\n  ros__parameters:\n    period: [1, 2'])
