@@ -5,6 +5,7 @@ import math
 
 from pendulum_control.core.double_transfer import DoubleConfig
 from pendulum_control.core.golf import GolfConfig
+from pendulum_control.core.regulation import RegulationGains
 from pendulum_control.core.spherical_lqg import SphericalLqgConfig
 import pytest
 
@@ -25,6 +26,8 @@ import pytest
     (DoubleConfig, {'max_recoveries': -1}, 'max_recoveries must be >= 0'),
     (SphericalLqgConfig, {'r_effort': 0.0}, r'^SphericalLqgConfig: r_effort must be > 0 '),
     (SphericalLqgConfig, {'tip_noise': math.inf}, 'tip_noise must be a finite number'),
+    (RegulationGains, {'k2': 0.0}, r'^RegulationGains: k2 must be > 0; got 0\.0$'),
+    (RegulationGains, {'kd': 3.0}, r'2\*sqrt\(kp\) < kd'),
 ])
 def test_construction_refuses_a_bad_value(cls, kw, message):
     with pytest.raises(ValueError, match=message) as err:

@@ -5,6 +5,7 @@ import math
 
 import numpy as np
 from pendulum_sim.core import double_furuta, furuta, spherical_scara
+from pendulum_sim.core.ball import Ball
 from pendulum_sim.core.batch import coefficients, furuta_rk4_scalar
 from pendulum_sim.core.hardware import Imperfections
 import pytest
@@ -29,6 +30,8 @@ import pytest
     (Imperfections, {'encoder_counts': 2.5}, 'encoder_counts must be a whole number'),
     (Imperfections, {'encoder_counts': -1}, 'encoder_counts must be >= 0'),
     (Imperfections, {'seed': -1}, 'seed must be >= 0'),
+    (Ball, {'mass': 0.0}, r'^Ball: mass must be > 0 kg; got 0\.0$'),
+    (Ball, {'inertia_factor': math.nan}, 'inertia_factor must be a finite number'),
 ])
 def test_construction_refuses_a_bad_value(cls, kw, message):
     with pytest.raises(ValueError, match=message) as err:

@@ -31,31 +31,22 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
+from pendulum_common.core.spec import document_fields, positive, validate
 
 
+@document_fields
 @dataclass(frozen=True)
 class RegulationGains:
-    """Gains of the normalised regulation law (all dimensionless).
+    """Gains of the normalised regulation law (all dimensionless), ``0 < 2 sqrt(kp) < kd``."""
 
-    Attributes
-    ----------
-    k1, k2, k3 : float
-        Weights of ``V`` on energy error, base position error and base velocity, > 0.
-    kp, kd : float
-        Position and velocity gains, ``0 < 2 sqrt(kp) < kd``.
-    """
-
-    k1: float = 0.005
-    k2: float = 100.0
-    k3: float = 2.5
-    kp: float = 4.0
-    kd: float = 5.0
+    k1: float = positive(0.005, '', 'Weight of V on the energy error')
+    k2: float = positive(100.0, '', 'Weight of V on the base position error')
+    k3: float = positive(2.5, '', 'Weight of V on the base velocity')
+    kp: float = positive(4.0, '', 'Position gain')
+    kd: float = positive(5.0, '', 'Velocity gain')
 
     def __post_init__(self):
-        for name in ('k1', 'k2', 'k3', 'kp', 'kd'):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0.0):
-                raise ValueError(f'RegulationGains: {name} must be finite and > 0, got {v!r}')
+        validate(self)
         check_gain_condition(self.kp, self.kd)
 
     @property

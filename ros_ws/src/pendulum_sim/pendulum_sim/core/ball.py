@@ -8,33 +8,25 @@ of a percent, so they stand for "a golf ball" here.
 from dataclasses import dataclass
 import math
 
+from pendulum_common.core.spec import document_fields, positive, validate
 
+
+@document_fields
 @dataclass(frozen=True)
 class Ball:
-    """A golf ball as a rigid sphere.
+    """A golf ball as a rigid sphere, validated at construction.
 
-    Attributes
-    ----------
-    mass : float
-        Mass [kg] (45.93 g).
-    diameter : float
-        Diameter [m] (42.67 mm).
-    inertia_factor : float
-        ``k`` in ``I = k m r^2``. 0.4 is the uniform solid sphere; a real
-        ball's dense core puts it nearer 0.38-0.40, which lowers the launch
-        spin by a few percent (the spin scales as ``1/k`` at fixed tangential
-        impulse).
+    The inertia factor ``k`` (``I = k m r^2``) is 0.4 for the uniform solid sphere; a real
+    ball's dense core puts it nearer 0.38-0.40, which lowers the launch spin by a few percent
+    (the spin scales as ``1/k`` at fixed tangential impulse).
     """
 
-    mass: float = 0.04593
-    diameter: float = 0.04267
-    inertia_factor: float = 0.4
+    mass: float = positive(0.04593, 'kg', 'Mass (45.93 g)')
+    diameter: float = positive(0.04267, 'm', 'Diameter (42.67 mm)')
+    inertia_factor: float = positive(0.4, '', 'k in I = k m r^2')
 
     def __post_init__(self):
-        for name in ('mass', 'diameter', 'inertia_factor'):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0.0):
-                raise ValueError(f'Ball: {name} must be a finite number > 0, got {v!r}')
+        validate(self)
 
     @property
     def radius(self):
