@@ -45,10 +45,12 @@ def run_node(program, make_node, args=None, start=None):
     node = None
     code = 0
     try:
+        # The executor first: one built after a signal has shut the context down fails half
+        # way and its __del__ prints a traceback; before the node exists, no one signals yet.
+        executor = SingleThreadedExecutor()
         node = make_node()
         if start is not None:
             start(node)
-        executor = SingleThreadedExecutor()
         executor.add_node(node)
         executor.spin()
     except (ValueError, ParameterException) as exc:
