@@ -104,7 +104,9 @@ def specs_from_dataclass(cls, prefix='', read_only=False, runtime=False):
         choices.
     """
     out = []
-    for name, (spec, _kind, default) in field_specs.specs(cls).items():
+    for name, (spec, kind, default) in field_specs.specs(cls).items():
+        if kind in (int, float) and not isinstance(default, bool):
+            default = kind(default)  # the ROS type follows the field's, not the literal's
         description = spec.description or name
         if spec.unit:
             description = f'{description} [{spec.unit}]'

@@ -141,3 +141,18 @@ def test_parameter_specs_carry_ranges_units_and_descriptions():
     assert mode.choices == ('fast', 'slow') and mode.default == 'fast'
     assert mode.descriptor().additional_constraints == 'one of fast, slow'
     assert mode.check('warp') and not mode.check('slow')
+
+
+def test_the_annotation_sets_the_type():
+    @dataclass
+    class Loose:
+        rate: float = field_spec(2, unit='Hz', range=(0, 10))
+        count: 'int' = field_spec(3, range=(0, 10))
+
+    assert Loose(rate=2.5).rate == 2.5
+    with pytest.raises(ValueError, match='count must be a whole number'):
+        validate(Loose(count=2.5))
+    rate, count = specs_from_dataclass(Loose)
+    assert rate.default == 2.0 and isinstance(rate.default, float)
+    assert rate.descriptor().floating_point_range and not rate.descriptor().integer_range
+    assert count.default == 3 and count.descriptor().integer_range

@@ -182,13 +182,23 @@ def spec_of(f: dataclasses.Field) -> FieldSpec | None:
     return f.metadata.get(SPEC_KEY)
 
 
+_KINDS = {'bool': bool, 'int': int, 'float': float, 'str': str}
+
+
 def kind_of(f: dataclasses.Field) -> type:
-    """The value type of a field: that of its default (``bool``, ``int``, ``float``, ``str``)."""
+    """The value type of a field (``bool``, ``int``, ``float`` or ``str``).
+
+    Its annotation if that is one of these (also as a string, under postponed evaluation),
+    else the type of its default, else ``float``.
+    """
+    annotated = _KINDS.get(f.type) if isinstance(f.type, str) else f.type
+    if annotated in _KINDS.values():
+        return annotated
     if f.default is not dataclasses.MISSING:
-        for kind in (bool, int, float, str):
+        for kind in _KINDS.values():
             if isinstance(f.default, kind):
                 return kind
-    return f.type if isinstance(f.type, type) else float
+    return float
 
 
 def specs(cls_or_instance: Any) -> dict[str, tuple[FieldSpec, type, Any]]:
