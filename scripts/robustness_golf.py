@@ -30,11 +30,12 @@ import pathlib
 import sys
 import time
 
-from pendulum_control.core.golf import GolfConfig, wrap
+from pendulum_control.core.golf import GolfConfig
 from pendulum_control.core.golf_control import BallSensor, GolfController
 from pendulum_control.core.loop import run_closed_loop
 from pendulum_control.core.monte_carlo import spread, wilson_interval
 from pendulum_sim.core import furuta
+from pendulum_sim.core.angles import wrap
 from pendulum_sim.core.ball_station import BallStation
 from pendulum_sim.core.hardware import SimulatedPlant
 from pendulum_sim.core.models import make_params

@@ -17,7 +17,7 @@ Run (inside the stack's environment)::
 
 After a result the controller keeps commanding (follow-through) until it sees the reset in the
 state stream and disarms. A command it computed for the last state before the reset can arrive
-after the reset; the plant rejects it (it answers a pre-reset state), so it no longer re-arms
+after the reset; the plant rejects it (it answers a pre-reset state), so it does not re-arm
 the watchdog. A trip after a reset would still be counted "at reset" and cleared with one more
 reset; trips between a goal's acceptance and its result are "during swings".
 """
@@ -293,9 +293,9 @@ def run(args):
                 cancel = {}
 
                 def idle(res=res, handle=handle, accepted_at=accepted_at, cancel=cancel):
-                    # The controller does not watch the plant's faults: a latched fault (a
-                    # watchdog trip) leaves it swinging at nothing until a phase times out.
-                    # Cancel the goal then, and count the shot as failed.
+                    # The controller ends a swing itself on a latched plant fault (a watchdog
+                    # trip); cancelling the goal is the backstop should its result be late.
+                    # Either way the shot counts as failed, with the fault as the reason.
                     sample()
                     st = soak.plant_status
                     if (not cancel and st is not None and st.fault

@@ -12,6 +12,7 @@ import argparse
 import math
 import pathlib
 
+from pendulum_common.core.stamps import to_seconds
 from pendulum_common.qos import STATE_QOS
 from pendulum_msgs.action import StateTransfer
 from pendulum_msgs.msg import DoubleTransferStatus
@@ -21,7 +22,6 @@ from pendulum_bringup.core.session import (
     NodeSpec,
     phase_changes,
     phase_durations,
-    stamp_seconds,
 )
 from pendulum_bringup.session import Experiment, ExperimentSession
 
@@ -54,12 +54,12 @@ class DoubleExperiment(Experiment):
         self.client = session.action_client(StateTransfer, 'double/transfer')
 
     def _on_state(self, msg) -> None:
-        self.t.append(stamp_seconds(msg.header.stamp))
+        self.t.append(to_seconds(msg.header.stamp))
         self.x.append([*msg.position[:3], *msg.velocity[:3]])
 
     def _on_status(self, msg) -> None:
         self.status = msg
-        self.status_t.append(stamp_seconds(msg.header.stamp))
+        self.status_t.append(to_seconds(msg.header.stamp))
         self.phase.append(msg.phase)
 
     def drive(self, session: ExperimentSession) -> None:

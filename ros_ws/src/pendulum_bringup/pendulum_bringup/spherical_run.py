@@ -26,6 +26,7 @@ from geometry_msgs.msg import PointStamped
 from lifecycle_msgs.msg import Transition
 from lifecycle_msgs.srv import ChangeState
 import numpy as np
+from pendulum_common.core.stamps import to_seconds
 from pendulum_common.qos import STATE_QOS
 from pendulum_msgs.msg import SphericalBalanceStatus
 from pendulum_msgs.srv import Calibrate
@@ -35,7 +36,6 @@ from pendulum_sim.core.models import make_params
 from sensor_msgs.msg import JointState
 
 from pendulum_bringup.core.session import NodeSpec
-from pendulum_bringup.core.session import stamp_seconds as _t
 from pendulum_bringup.session import Experiment, ExperimentSession
 
 NODES = (
@@ -61,21 +61,21 @@ class SphericalData:
         if len(msg.position) != 4:
             return  # not the spherical plant's (another run on the same ROS domain?)
         with self.lock:
-            self.t.append(_t(msg.header.stamp))
+            self.t.append(to_seconds(msg.header.stamp))
             self.q.append(tuple(msg.position[:4]))
             self.effort.append(tuple(msg.effort[:2]) if len(msg.effort) >= 2 else (0.0, 0.0))
 
     def add_status(self, msg) -> None:
         """Append a ``pendulum_msgs/SphericalBalanceStatus``: the estimate and the tip delay."""
         with self.lock:
-            self.status_t.append(_t(msg.header.stamp))
+            self.status_t.append(to_seconds(msg.header.stamp))
             self.estimate.append((msg.x3, msg.x4, msg.x3_rate, msg.x4_rate))
             self.phase.append(msg.phase)
             self.tip_age.append(msg.tip_delay)
 
     def add_tip(self, msg):
         with self.lock:
-            self.tip_t.append(_t(msg.header.stamp))
+            self.tip_t.append(to_seconds(msg.header.stamp))
             self.tip_xy.append((msg.point.x, msg.point.y))
 
     def last_time(self):

@@ -49,6 +49,9 @@ def run_node(program, make_node, args=None, start=None):
     # finaliser prints a traceback.
     executor = SingleThreadedExecutor()
     try:
+        # The executor first: one built after a signal has shut the context down fails half
+        # way and its __del__ prints a traceback; before the node exists, no one signals yet.
+        executor = SingleThreadedExecutor()
         node = make_node()
         if start is not None:
             start(node)

@@ -98,11 +98,6 @@ def recorder_missing(status: Mapping | None, matched: Iterable[str] = (),
     return missing
 
 
-def stamp_seconds(stamp) -> float:
-    """A ``builtin_interfaces/Time`` as seconds."""
-    return stamp.sec + stamp.nanosec * 1e-9
-
-
 def phase_changes(stamps: Sequence[float], phases: Sequence[str]) -> list[tuple[float, str]]:
     """``[(t, phase), ...]`` at the first status and at every change of phase after it."""
     out: list[tuple[float, str]] = []

@@ -14,11 +14,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from pendulum_sim.core import furuta
+from pendulum_sim.core.angles import wrap
 from pendulum_sim.core.ball_station import BallStation
 from pendulum_sim.core.contact import crossing_fraction
 from pendulum_sim.core.hardware import SimulatedPlant
 
-from pendulum_control.core.golf import GolfConfig, GolfSwing, wrap
+from pendulum_control.core.golf import GolfConfig, GolfSwing
 from pendulum_control.core.golf_control import BallSensor, GolfController
 from pendulum_control.core.loop import LoopResult, run_closed_loop
 
