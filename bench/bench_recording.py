@@ -11,7 +11,6 @@ CPU share = the recorder's user+system CPU time over the publishing window.
 """
 
 import argparse
-import json
 import os
 import pathlib
 import signal
@@ -24,11 +23,8 @@ import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / 'bench'))
+from bench_common import loadavg, report  # noqa: E402
 from realtime_stack import cpu_seconds  # noqa: E402
-
-
-def loadavg():
-    return [round(v, 2) for v in os.getloadavg()]
 
 
 def one_rate(rate, seconds, tmp):
@@ -110,11 +106,7 @@ def main(argv=None):
     res['loadavg_after'] = loadavg()
     full = [r['rate_hz'] for r in res['runs'] if r['lost'] == 0]
     res['max_lossless_rate_hz'] = max(full) if full else 0
-    print_result(res)
-    if args.out:
-        with open(args.out, 'w', encoding='utf-8') as f:
-            json.dump(res, f, indent=2)
-    return res
+    return report(res, print_result, args.out)
 
 
 def print_result(res, log=print):

@@ -15,7 +15,6 @@ Usage: python bench/bench_throughput.py [--sim-seconds 7] [--batch 20000] [--out
 """
 
 import argparse
-import json
 import multiprocessing
 import os
 import pathlib
@@ -23,6 +22,7 @@ import sys
 import tempfile
 import time
 
+from bench_common import loadavg, report
 import numpy as np
 from pendulum_sim.core import furuta
 from pendulum_sim.core.batch import coefficients, furuta_rk4_batch, furuta_rk4_scalar
@@ -31,10 +31,6 @@ from pendulum_sim.core.integrate import rk4_step
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PARAMS = ROOT / 'ros_ws/src/pendulum_bringup/config/golf.yaml'
 DT = 0.0015
-
-
-def loadavg():
-    return [round(v, 2) for v in os.getloadavg()]
 
 
 def lockstep_shot(sim_seconds, timeout=120.0, domain=None):
@@ -165,11 +161,7 @@ def main(argv=None):
         f'batch_{args.batch}_{os.cpu_count()}_processes': core_batch(
             args.batch, args.steps, os.cpu_count()),
     }
-    print_result(res)
-    if args.out:
-        with open(args.out, 'w', encoding='utf-8') as f:
-            json.dump(res, f, indent=2)
-    return res
+    return report(res, print_result, args.out)
 
 
 def print_result(res, log=print):

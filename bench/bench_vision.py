@@ -8,11 +8,10 @@ takes the slower rim-fit path.
 """
 
 import argparse
-import json
-import os
 import platform
 import time
 
+from bench_common import loadavg, report
 import cv2
 import numpy as np
 from pendulum_sim.core.camera import PinholeCamera
@@ -76,18 +75,14 @@ def main(argv=None):
         'baseline_full_frame_threshold_components': {
             'mean_ms': float(b.mean()), 'p50_ms': float(np.percentile(b, 50)),
             'p99_ms': float(np.percentile(b, 99)), 'max_ms': float(b.max())},
-        'loadavg': [round(v, 2) for v in os.getloadavg()],
+        'loadavg': loadavg(),
         'python': platform.python_version(),
         'opencv': cv2.__version__,
         'numpy': np.__version__,
         'machine': platform.machine(),
         'cv2_threads': cv2.getNumThreads(),
     }
-    print_result(res)
-    if args.out:
-        with open(args.out, 'w', encoding='utf-8') as f:
-            json.dump(res, f, indent=2)
-    return res
+    return report(res, print_result, args.out)
 
 
 def print_result(res, log=print):

@@ -10,6 +10,9 @@ minimal echo node driven by ``spin_once`` answering it (``echo``), and a separat
 The plant runs with the trace of its loop on (bench/traced_plant.py: its own publication times,
 and the latency of the command answering each state as its loop thread received it). The first
 ``--warmup`` seconds are discarded.
+
+Usage: python bench/realtime_stack.py [--duration 60] [--out result.json] (prints both tables;
+the JSON has ``tick`` and ``loop_latency``, as in docs/benchmarks.json).
 """
 
 import json
@@ -22,6 +25,7 @@ import sys
 import tempfile
 import time
 
+from bench_common import report
 import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -218,3 +222,22 @@ def print_loop(loop, log=print):
             continue
         log(f"  {name:<44} {s['n']:>7} {s['p50_ms']:7.3f} {s['p99_ms']:7.3f} "
             f"{s['max_ms']:8.3f} {s['in_time_share'] * 100:7.2f}%")
+
+
+def main(argv=None):
+    import argparse
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--duration', type=float, default=60.0, help='run time [s]')
+    ap.add_argument('--out', default=None, help='JSON file to write')
+    args = ap.parse_args(argv)
+    tick, loop = run(args.duration)
+    res = {'tick': tick, 'loop_latency': loop}
+
+    def print_both(res):
+        print_tick(res['tick'])
+        print_loop(res['loop_latency'])
+    return report(res, print_both, args.out)
+
+
+if __name__ == '__main__':
+    main()
