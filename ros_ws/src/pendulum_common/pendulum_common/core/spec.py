@@ -275,3 +275,30 @@ def document_fields(cls: type) -> type:
         lines.append(f'        {text}; {spec.constraint()}.')
     cls.__doc__ = (cls.__doc__ or cls.__name__).rstrip() + '\n'.join(lines) + '\n'
     return cls
+
+
+class Specified:
+    """Base of a dataclass whose fields carry specs: validated at construction, built from
+    and written to plain mappings.
+
+    A subclass with rules over several fields extends ``__post_init__`` and calls this one
+    first.
+    """
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+    @classmethod
+    def from_dict(cls, d: Any) -> Any:
+        """Build from a mapping of field names (missing ones take the defaults).
+
+        Raises
+        ------
+        ValueError
+            Unknown key (the message lists the allowed ones), or a value out of its spec.
+        """
+        return from_mapping(cls, d)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain ``dict`` of the fields (round-trips through :meth:`from_dict`)."""
+        return to_mapping(self)

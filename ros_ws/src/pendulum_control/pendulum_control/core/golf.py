@@ -57,11 +57,9 @@ import math
 
 import numpy as np
 from pendulum_common.core.spec import (
+    Specified,
     document_fields,
     field_spec,
-    from_mapping,
-    to_mapping,
-    validate,
 )
 from pendulum_sim.core import furuta
 from pendulum_sim.core.angles import wrap
@@ -85,7 +83,7 @@ def _gain(default, hi, description):
 
 @document_fields
 @dataclass
-class GolfConfig:
+class GolfConfig(Specified):
     """Parameters of the golf swing (SI units, radians; gains of the normalised model are
     dimensionless, see :mod:`pendulum_control.core.regulation`).
 
@@ -149,7 +147,7 @@ class GolfConfig:
     follow_through_timeout: float = _spec(20.0, 's', 0.0, 600.0, 'Time limit of follow_through')
 
     def __post_init__(self):
-        validate(self)
+        super().__post_init__()
         if abs(self.approach_speed) <= 0.0:
             raise ValueError('GolfConfig: approach_speed must be non-zero (its sign is the '
                              'sweep direction)')
@@ -167,21 +165,6 @@ class GolfConfig:
             if not 2.0 * math.sqrt(kp) < kd:
                 raise ValueError(f'GolfConfig: {kd_name} must exceed 2*sqrt({kp_name})='
                                  f'{2.0 * math.sqrt(kp):g}, got {kd!r}')
-
-    @classmethod
-    def from_dict(cls, d):
-        """Build from a mapping of field names (missing ones take defaults).
-
-        Raises
-        ------
-        ValueError
-            Unknown key, or a value out of its range (the message names the field).
-        """
-        return from_mapping(cls, d)
-
-    def to_dict(self):
-        """Plain ``dict`` of the fields."""
-        return to_mapping(self)
 
     @property
     def gains(self):

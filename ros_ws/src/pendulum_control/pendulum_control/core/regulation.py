@@ -31,12 +31,12 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
-from pendulum_common.core.spec import document_fields, positive, validate
+from pendulum_common.core.spec import Specified, document_fields, positive
 
 
 @document_fields
 @dataclass(frozen=True)
-class RegulationGains:
+class RegulationGains(Specified):
     """Gains of the normalised regulation law (all dimensionless), ``0 < 2 sqrt(kp) < kd``."""
 
     k1: float = positive(0.005, '', 'Weight of V on the energy error')
@@ -46,7 +46,7 @@ class RegulationGains:
     kd: float = positive(5.0, '', 'Velocity gain')
 
     def __post_init__(self):
-        validate(self)
+        super().__post_init__()
         check_gain_condition(self.kp, self.kd)
 
     @property

@@ -38,7 +38,11 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
-from pendulum_common.core.spec import document_fields, from_mapping, positive, to_mapping, validate
+from pendulum_common.core.spec import (
+    Specified,
+    document_fields,
+    positive,
+)
 from pendulum_sim.core import spherical_scara as model
 import scipy.linalg
 
@@ -49,7 +53,7 @@ TIP_ROWS = (2, 3)
 
 @document_fields
 @dataclass(frozen=True)
-class SphericalLqgConfig:
+class SphericalLqgConfig(Specified):
     """Weights and noise levels of the design (all positive), validated at construction.
 
     ``joint_noise`` is deliberately above a real encoder's: with a tiny value the joint-only
@@ -67,24 +71,6 @@ class SphericalLqgConfig:
     joint_noise: float = positive(1e-3, 'rad', 'Nominal encoder noise (std)')
     tip_noise: float = positive(5e-4, 'm', 'Camera tip position noise (std)')
     max_effort: float = positive(20.0, 'N m', "Saturation of the regulator's torques")
-
-    def __post_init__(self):
-        validate(self)
-
-    @classmethod
-    def from_dict(cls, d):
-        """Build from a mapping of field names (missing ones take defaults).
-
-        Raises
-        ------
-        ValueError
-            Unknown key, or a value that is not a positive finite number.
-        """
-        return from_mapping(cls, d)
-
-    def to_dict(self):
-        """Plain ``dict`` of the fields."""
-        return to_mapping(self)
 
 
 def continuous_model(p):

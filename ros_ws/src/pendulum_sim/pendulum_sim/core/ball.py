@@ -8,12 +8,12 @@ of a percent, so they stand for "a golf ball" here.
 from dataclasses import dataclass
 import math
 
-from pendulum_common.core.spec import document_fields, positive, validate
+from pendulum_common.core.spec import Specified, document_fields, positive
 
 
 @document_fields
 @dataclass(frozen=True)
-class Ball:
+class Ball(Specified):
     """A golf ball as a rigid sphere, validated at construction.
 
     The inertia factor ``k`` (``I = k m r^2``) is 0.4 for the uniform solid sphere; a real
@@ -24,9 +24,6 @@ class Ball:
     mass: float = positive(0.04593, 'kg', 'Mass (45.93 g)')
     diameter: float = positive(0.04267, 'm', 'Diameter (42.67 mm)')
     inertia_factor: float = positive(0.4, '', 'k in I = k m r^2')
-
-    def __post_init__(self):
-        validate(self)
 
     @property
     def radius(self):

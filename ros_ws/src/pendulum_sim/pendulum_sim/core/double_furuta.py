@@ -48,12 +48,10 @@ import math
 
 import numpy as np
 from pendulum_common.core.spec import (
+    Specified,
     document_fields,
-    from_mapping,
     non_negative,
     positive,
-    to_mapping,
-    validate,
 )
 
 NAME = 'double_furuta'
@@ -109,7 +107,7 @@ _M2, _L2C, _J2, _JA2 = rod_properties(0.30, 0.010)
 
 @document_fields
 @dataclass(frozen=True)
-class DoubleFurutaParams:
+class DoubleFurutaParams(Specified):
     """Physical parameters of the rotary double pendulum.
 
     Defaults: the arm of the single rotary pendulum (seed 000, Table 2) and aluminium links
@@ -138,29 +136,10 @@ class DoubleFurutaParams:
                              "relative rate theta2' - theta1'")
     g: float = positive(9.81, 'm/s^2', 'Gravity')
 
-    def __post_init__(self):
-        validate(self)
-
     @property
     def n_inputs(self):
         """Number of inputs (the arm motor torque)."""
         return len(ACTUATED)
-
-    @classmethod
-    def from_dict(cls, d):
-        """Build from a mapping of field names (missing ones take the defaults).
-
-        Raises
-        ------
-        ValueError
-            Unknown key, non-numeric or non-finite value, non-positive length, mass, inertia or
-            gravity, negative axial inertia or friction.
-        """
-        return from_mapping(cls, d)
-
-    def to_dict(self):
-        """Plain ``dict`` of the fields (round-trips through :meth:`from_dict`)."""
-        return to_mapping(self)
 
 
 PARAMETER_SETS = {'titech_aluminium': DoubleFurutaParams()}

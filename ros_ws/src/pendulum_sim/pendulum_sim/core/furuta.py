@@ -28,13 +28,11 @@ import math
 
 import numpy as np
 from pendulum_common.core.spec import (
+    Specified,
     document_fields,
     field_spec,
-    from_mapping,
     non_negative,
     positive,
-    to_mapping,
-    validate,
 )
 
 from pendulum_sim.core.linearize import linearize
@@ -47,7 +45,7 @@ VARIANTS = ('lagrange', 'printed')
 
 @document_fields
 @dataclass(frozen=True)
-class FurutaParams:
+class FurutaParams(Specified):
     """Physical parameters of the rotary pendulum (Table 2 of the paper by default).
 
     Every field is validated at construction (``ValueError`` naming the field and its range).
@@ -65,9 +63,6 @@ class FurutaParams:
     variant: str = field_spec('lagrange', choices=VARIANTS, description=(
         "Coriolis matrix: 'lagrange' (energy-consistent) or 'printed' (the paper's)"))
 
-    def __post_init__(self):
-        validate(self)
-
     @property
     def n_inputs(self):
         """Number of inputs (the base motor torque)."""
@@ -77,22 +72,6 @@ class FurutaParams:
     def pivot_inertia(self):
         """Pendulum inertia about its pivot, ``J1 + m1 l1^2`` [kg m^2]."""
         return self.J1 + self.m1 * self.l1**2
-
-    @classmethod
-    def from_dict(cls, d):
-        """Build from a mapping of field names (missing ones take the Table 2 defaults).
-
-        Raises
-        ------
-        ValueError
-            Unknown key, or a value out of its range (non-finite or non-numeric value,
-            non-positive length, mass, inertia or gravity, negative friction, unknown variant).
-        """
-        return from_mapping(cls, d)
-
-    def to_dict(self):
-        """Plain ``dict`` of the fields (round-trips through :meth:`from_dict`)."""
-        return to_mapping(self)
 
 
 PARAMETER_SETS = {'table2': FurutaParams()}

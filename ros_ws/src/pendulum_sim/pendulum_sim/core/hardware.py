@@ -14,7 +14,7 @@ import dataclasses
 import math
 
 import numpy as np
-from pendulum_common.core.spec import document_fields, field_spec, non_negative, validate
+from pendulum_common.core.spec import Specified, document_fields, field_spec, non_negative
 
 from .batch import coefficients, furuta_rk4_scalar
 from .integrate import rk4_step
@@ -45,7 +45,7 @@ class JointReading:
 
 @document_fields
 @dataclasses.dataclass(frozen=True)
-class Imperfections:
+class Imperfections(Specified):
     """Ways in which the simulated rig behaves like a real one. All off by default.
 
     With ``encoder_counts`` set, velocities are the finite difference of quantised angles, as
@@ -66,9 +66,6 @@ class Imperfections:
         'Relative spread of the true physical parameters around the nominal ones'))
     seed: int = field_spec(0, range=(0, None), description=(
         'Seed of every random draw (noise, drops, mismatch)'))
-
-    def __post_init__(self):
-        validate(self)
 
 
 def _finite(v):

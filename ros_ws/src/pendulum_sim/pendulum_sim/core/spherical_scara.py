@@ -49,12 +49,10 @@ import math
 
 import numpy as np
 from pendulum_common.core.spec import (
+    Specified,
     document_fields,
-    from_mapping,
     non_negative,
     positive,
-    to_mapping,
-    validate,
 )
 
 NAME = 'spherical_scara'
@@ -107,7 +105,7 @@ _D = _default_values()
 
 @document_fields
 @dataclass(frozen=True)
-class SphericalScaraParams:
+class SphericalScaraParams(Specified):
     """Physical parameters of the SCARA arm and spherical pendulum (paper's Table 2 symbols).
 
     The paper gives no numbers; the defaults describe a plausible rig (``docs/models.md``).
@@ -143,29 +141,10 @@ class SphericalScaraParams:
                                 'Coulomb friction')
     g: float = positive(9.81, 'm/s^2', 'Gravity')
 
-    def __post_init__(self):
-        validate(self)
-
     @property
     def n_inputs(self):
         """Number of inputs (the shoulder and elbow torques)."""
         return len(ACTUATED)
-
-    @classmethod
-    def from_dict(cls, d):
-        """Build from a mapping of field names (missing ones take the defaults).
-
-        Raises
-        ------
-        ValueError
-            Unknown key, non-numeric or non-finite value, non-positive length, mass, inertia,
-            velocity scale or gravity, negative axial inertia or friction.
-        """
-        return from_mapping(cls, d)
-
-    def to_dict(self):
-        """Plain ``dict`` of the fields (round-trips through :meth:`from_dict`)."""
-        return to_mapping(self)
 
 
 PARAMETER_SETS = {

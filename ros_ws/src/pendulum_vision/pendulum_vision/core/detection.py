@@ -23,12 +23,12 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
-from pendulum_common.core.spec import document_fields, field_spec, validate
+from pendulum_common.core.spec import Specified, document_fields, field_spec
 
 
 @document_fields
 @dataclass(frozen=True)
-class DetectorConfig:
+class DetectorConfig(Specified):
     """Tuning of :func:`detect_marker`, validated at construction.
 
     ``threshold = 0`` selects an automatic threshold half-way between the frame's median
@@ -62,7 +62,7 @@ class DetectorConfig:
         'Peak-over-median grey levels required by the automatic threshold'))
 
     def __post_init__(self):
-        validate(self)
+        super().__post_init__()
         if not self.min_area < self.max_area:
             raise ValueError(f'DetectorConfig: need min_area < max_area, got {self.min_area}, '
                              f'{self.max_area}')
