@@ -4,7 +4,14 @@ import math
 
 import numpy as np
 from pendulum_control.core import double_sim
-from pendulum_control.core.double_transfer import DoubleConfig, classify, parse_path
+from pendulum_control.core.double_transfer import (
+    TRANSITIONS,
+    DoubleConfig,
+    DoubleTransfer,
+    classify,
+    parse_path,
+)
+from pendulum_control.core.phases import Transition
 from pendulum_sim.core import double_furuta as df
 import pytest
 
@@ -62,3 +69,83 @@ def test_limit_cycle_period_follows_alpha():
         periods.append(2 * math.pi / rate)
         assert np.max(np.abs(np.remainder(r['x'][last, 1] + math.pi, 2 * math.pi) - math.pi)) < 0.5
     assert periods[1] < periods[0]
+
+
+# -- the declared phases and transitions ----------------------------------------------------
+
+DECLARED = [
+    ('idle', 'swing_up'), ('idle', 'pump_link2'), ('idle', 'drain_link2'), ('idle', 'release'),
+    ('idle', 'stabilize_UU'), ('idle', 'limit_cycle'),
+    ('swing_up', 'stabilize_UD'), ('pump_link2', 'stabilize_UU'), ('pump_link2', 'limit_cycle'),
+    ('drain_link2', 'stabilize_UD'), ('release', 'stabilize_DD'),
+    ('stabilize_UD', 'pump_link2'), ('stabilize_UD', 'drain_link2'),
+    ('stabilize_UD', 'release'), ('stabilize_UU', 'pump_link2'),
+    ('stabilize_UU', 'drain_link2'), ('limit_cycle', 'pump_link2'),
+    ('limit_cycle', 'drain_link2'), ('stabilize_DD', 'swing_up'),
+    *[(p, 'swing_up') for p in ('swing_up', 'stabilize_UD', 'stabilize_UU', 'pump_link2',
+                                'drain_link2', 'limit_cycle')],
+    *[(p, p) for p in ('stabilize_UD', 'stabilize_UU', 'stabilize_DD', 'limit_cycle')],
+]
+
+UNDECLARED = [
+    ('release', 'pump_link2'), ('stabilize_DD', 'stabilize_UD'),
+    ('limit_cycle', 'stabilize_UU'), ('drain_link2', 'limit_cycle'), ('pump_link2', 'release'),
+    ('stabilize_UU', 'release'), ('stabilize_UU', 'stabilize_UD'),
+    ('swing_up', 'limit_cycle'), ('stabilize_DD', 'idle'), ('swing_up', 'idle'),
+]
+
+
+@pytest.mark.parametrize('source,target', DECLARED)
+def test_the_laws_moves_are_declared(source, target):
+    assert target in TRANSITIONS[source]
+
+
+@pytest.mark.parametrize('source,target', UNDECLARED)
+def test_moves_no_law_makes_are_not_declared(source, target):
+    assert target not in TRANSITIONS[source]
+
+
+@pytest.mark.parametrize('phase', sorted(set(TRANSITIONS) - {'idle'}))
+def test_every_phase_is_reachable_and_abortable(phase):
+    m = DoubleTransfer(df.DoubleFurutaParams())
+    assert any(phase in dst for dst in TRANSITIONS.values())
+    assert m.machine.table[phase] >= {'aborted'}
+
+
+def test_machine_phase_is_read_only_and_the_log_gives_reasons():
+    m = DoubleTransfer(df.DoubleFurutaParams())
+    with pytest.raises(AttributeError):
+        m.phase = 'stabilize_UU'
+    x = _start('DD')
+    m.start(0.0, x, path='DD-UD-UU')
+    assert m.log == [Transition(0.0, 'idle', 'swing_up',
+                                'start DD-UD-UU: leg DD->UD (path 11)')]
+    assert m.abort(1.0, 'operator') and not m.abort(2.0, 'again')
+    assert m.phase == 'aborted' and m.abort_reason == 'operator'
+    assert m.log[-1] == Transition(1.0, 'swing_up', 'aborted', 'operator')
+    assert m.step(2.0, x) == 0.0
+    m.start(3.0, x, path='DD-UD')                   # a new chain: a new log
+    assert m.phase == 'swing_up' and len(m.log) == 1 and m.abort_reason == ''
+
+
+def test_a_refused_chain_leaves_the_machine_and_reports_why():
+    m = DoubleTransfer(df.DoubleFurutaParams())
+    m.start(0.0, _start('DD'), path='DD-UD')
+    with pytest.raises(ValueError, match='starts at UD'):
+        m.start(1.0, _start('DD'), path='UD-UU')
+    assert m.chain == ['DD', 'UD'] and m.phase == 'swing_up'
+    m.abort(1.0, 'first')
+    m.refuse(2.0, 'bad path')                       # already aborted: the refusal is reported
+    assert m.abort_reason == 'bad path' and len(m.log) == 2
+
+
+def test_the_thresholds_are_config_fields():
+    """A transition threshold moves with its field (here the UD capture's rate window)."""
+    x = df.EQUILIBRIA['UD'].copy()
+    x[1] = 0.1
+    x[4] = 3.0
+    for rate, captured in ((4.0, True), (2.0, False)):
+        m = DoubleTransfer(df.DoubleFurutaParams(), DoubleConfig(capture_ud_rate=rate))
+        m.start(0.0, _start('DD'), path='DD-UD')
+        m.step(0.005, x)
+        assert (m.phase == 'stabilize_UD') == captured

@@ -31,6 +31,7 @@ import numpy as np
 from pendulum_sim.core import double_furuta as df
 
 from pendulum_control.core import double_control as dc
+from pendulum_control.core.phases import PhaseMachine, Transition
 
 TARGETS = ('DD', 'UD', 'UU', 'DU', 'LC')
 
@@ -83,6 +84,19 @@ class DoubleConfig:
     leg_timeout: float = 60.0    # [s] a leg not done by then aborts the transfer
     arm_rate_max: float = 40.0   # [rad/s] arm faster than this: recover (swing up again)
     max_recoveries: int = 3      # link-1 recoveries allowed per transfer
+    capture_ud_rate: float = 4.0   # [rad/s] |theta1'| window for the UD capture
+    settle_rate: float = 1.0       # [rad/s] |theta1'|, |theta2'| counted as "at the target"
+    link1_fell: float = 1.2        # [rad] |theta1| beyond which link 1 has fallen: recover
+    fallback_angle: float = 0.8    # [rad] link error that loses a stabilised equilibrium
+    capture_uu_th1: float = 0.3    # [rad] |theta1| window for the UU capture
+    capture_drain: float = 0.3     # [rad] |theta1|, |theta2 - pi| window, UD capture after a drain
+    capture_drain_rate: float = 1.5  # [rad/s] |theta2'| window of that capture
+    release_energy: float = 0.05   # link-1 energy / its UD value that ends the release
+    lc_entry: float = 0.5          # limit cycle entered at U2 > 2 m2 g l2 + lc_entry alpha_lc
+    near_ud_rate: float = 0.2      # [s] weight of |theta1'| in the two-step rule's distance
+    near_ud_hysteresis: float = 1.5  # the two-step rule leaves "near" at this many near_ud
+    kick_rate: float = 0.2         # [rad/s] |theta2'| below it, link 2 hanging: kick it
+    kick_angle: float = 0.05       # [rad] |theta2 - pi| below it, link 2 hanging: kick it
 
     @classmethod
     def from_dict(cls, d):
@@ -140,10 +154,28 @@ def parse_path(path, start=None, target=None):
     return chain
 
 
-def classify(x, tol=0.25, rate_tol=1.5):
-    """Name of the equilibrium ``x`` is near (any arm angle), or ``''``."""
+# Looser windows for naming the state a transfer starts from: the start may still move a little
+# (the plant's first reading, a perturbed rest), and a wrong name only refuses the goal.
+START_TOL = 0.5        # [rad] link angle errors
+START_RATE_TOL = 3.0   # [rad/s] link-1 rate (link 2: LINK2_RATE_FACTOR times it)
+# Link 2 is driven only through joint 2 and settles last: its rate window is wider than link 1's.
+LINK2_RATE_FACTOR = 2.0
+
+
+def classify(x, tol: float = 0.25, rate_tol: float = 1.5) -> str:
+    """Name of the equilibrium ``x`` is near (any arm angle), or ``''``.
+
+    Parameters
+    ----------
+    x : array_like, shape (6,)
+        State ``[theta0, theta1, theta2, theta0', theta1', theta2']``.
+    tol : float
+        [rad] link angle errors counted as near.
+    rate_tol : float
+        [rad/s] link-1 rate counted as near (link 2: ``LINK2_RATE_FACTOR`` times it).
+    """
     x = np.asarray(x, dtype=float)
-    if abs(x[4]) > rate_tol or abs(x[5]) > 2.0 * rate_tol:
+    if abs(x[4]) > rate_tol or abs(x[5]) > LINK2_RATE_FACTOR * rate_tol:
         return ''
     for name in ('DD', 'UD', 'UU', 'DU'):
         eq = df.EQUILIBRIA[name]
@@ -152,116 +184,221 @@ def classify(x, tol=0.25, rate_tol=1.5):
     return ''
 
 
+# -- the declared phases ----------------------------------------------------------------------
+
+# The phase that holds each target (the final one until the machine is stopped).
+HOLD_PHASES = {'DD': 'stabilize_DD', 'UD': 'stabilize_UD', 'UU': 'stabilize_UU',
+               'LC': 'limit_cycle'}
+
+# The phases each leg's law runs through, in order: the first is the leg's (LEGS), each capture
+# moves to the next, the last holds the leg's target.
+LEG_PHASES = {
+    ('DD', 'UD'): ('swing_up', 'stabilize_UD'),
+    ('UD', 'UU'): ('pump_link2', 'stabilize_UU'),
+    ('UD', 'LC'): ('pump_link2', 'limit_cycle'),
+    ('LC', 'UU'): ('pump_link2', 'stabilize_UU'),
+    ('LC', 'UD'): ('drain_link2', 'stabilize_UD'),
+    ('UU', 'LC'): ('pump_link2', 'limit_cycle'),
+    ('UU', 'UD'): ('drain_link2', 'stabilize_UD'),
+    ('UD', 'DD'): ('release', 'stabilize_DD'),
+}
+
+# A recovery swings link 1 up again and holds Up-Down before the leg resumes.
+RECOVERY_PHASES = ('swing_up', 'stabilize_UD')
+# The way down has no recovery: its laws let the arm run and link 1 fall on purpose.
+UNGUARDED_PHASES = ('release', 'stabilize_DD')
+
+
+def _transition_table() -> dict[str, set[str]]:
+    """Every move the machine's code can make, for any valid :class:`DoubleConfig`.
+
+    * ``idle`` -> a leg's first phase, or the hold of a one-target chain (:meth:`start`);
+    * a law's capture: the next phase of its leg (:data:`LEG_PHASES`);
+    * a recovery: every guarded phase -> ``swing_up`` (the arm ran away, link 1 fell, or link 1
+      fell out of a stabilised equilibrium); the held Up-Down then resumes the leg's law;
+    * a fallback out of ``stabilize_UD``/``stabilize_UU``: the first phase of a leg that passes
+      through it (with a recovery, every guarded leg passes through ``stabilize_UD``);
+    * a leg done, from any phase it runs (its law's, a recovery's): the next leg's first phase,
+      or the final target's hold (re-entered from the hold itself: the arm reference is reset).
+      A leg to the limit cycle is done only in ``limit_cycle``.
+    """
+    phases = {p for seq in LEG_PHASES.values() for p in seq}
+    table: dict[str, set[str]] = {p: set() for p in phases}
+    table['idle'] = {LEGS[leg][1] for leg in LEGS} | set(HOLD_PHASES.values())
+    guarded_legs = [leg for leg, seq in LEG_PHASES.items()
+                    if not set(seq) <= set(UNGUARDED_PHASES)]
+    for seq in LEG_PHASES.values():
+        for a, b in zip(seq, seq[1:], strict=False):
+            table[a].add(b)
+    for p in phases - set(UNGUARDED_PHASES):
+        table[p].add('swing_up')
+    table['stabilize_UD'] |= {LEGS[leg][1] for leg in guarded_legs}
+    table['stabilize_UU'] |= {LEGS[leg][1] for leg, seq in LEG_PHASES.items()
+                              if 'stabilize_UU' in seq}
+    for leg, seq in LEG_PHASES.items():
+        b = leg[1]
+        sources = {HOLD_PHASES[b]} if b == 'LC' else set(seq) | (
+            set(RECOVERY_PHASES) if leg in guarded_legs else set())
+        targets = {HOLD_PHASES[b]} | {LEGS[nxt][1] for nxt in LEGS if nxt[0] == b}
+        for s in sources:
+            table[s] |= targets
+    return table
+
+
+TRANSITIONS = _transition_table()
+
+# The Down-Down hold: a slow PD brings the arm to the nearest multiple of 2 pi (its error
+# clipped, so a far arm returns slowly and does not swing the links up again) while a share of
+# the acceleration limit brakes what is left of link 1's swing.
+DD_ARM_KP = 2.0        # [1/s^2]
+DD_ARM_CLIP = 1.0      # [rad]
+DD_ARM_KD = 3.0        # [1/s]
+DD_BRAKE_SHARE = 0.3   # of v_max
+
+
 class DoubleTransfer:
     """The transfer machine: ``start(t, x, path)``, then ``step(t, x) -> torque`` each period.
 
+    The phases and the moves between them are declared (:data:`TRANSITIONS`) and held by a
+    :class:`~pendulum_control.core.phases.PhaseMachine`: every move is checked and logged with
+    its time and reason, and :meth:`abort` is idempotent.
+
+    Parameters
+    ----------
+    p : DoubleFurutaParams
+        The controller's (nominal) model.
+    config : DoubleConfig, optional
+
     Attributes
     ----------
-    phase : str
-        ``idle``, a law's phase (module docstring), ``done`` (never: the final target is held)
-        or ``aborted``.
     equilibrium : str
         The equilibrium (or ``LC``) the state is currently at, ``''`` in between.
-    log : list of (t, phase)
-        Phase entries.
     leg_times : list of dict
         One per finished leg: ``path`` label, ``from``, ``to``, ``t_start``, ``t_reached``.
+    hold_time : float
+        [s] how long the current target has been held without interruption.
     """
 
-    def __init__(self, p, config=None):
+    def __init__(self, p, config: DoubleConfig | None = None) -> None:
         self.p = p
         self.config = config or DoubleConfig()
         c = self.config
         self.lqr_ud = dc.lqr_at('UD', p)
         self.lqr_uu = dc.lqr_at('UU', p)
         self.robust = dc.robust_link1_design(p, gamma=c.gamma, r=c.r_robust)
-        self.phase = 'idle'
+        self.machine = PhaseMachine('double', TRANSITIONS, 'idle', final=())
         self.equilibrium = ''
-        self.abort_reason = ''
-        self.log = []
-        self.leg_times = []
-        self.chain = []
+        self._refused = ''
+        self.leg_times: list[dict] = []
+        self.chain: list[str] = []
         self.leg = 0
         self.t_leg = 0.0
-        self.t_phase = 0.0
-        self.t_reached = None      # when the current leg's target was first held
-        self.t_hold = None         # start of the current uninterrupted hold at the target
+        self.t_reached: float | None = None  # when the current leg's target was first held
+        self.t_hold: float | None = None     # start of the current uninterrupted hold
         self.hold_time = 0.0
         self.arm_ref = 0.0
         self.effort = 0.0
         self.v = 0.0
         self._near = False
         self._recovering = False
-        self._t_ud = None
+        self._t_ud: float | None = None
         self.recoveries = 0
         self.theta1_ref = 0.0
         self._turns = 0.0
-        self._last_t = None
-        self._last_th2 = None
-
-    # -- control flow ----------------------------------------------------------------------
-    def start(self, t, x, path=None, target=None):
-        """Begin the chain ``path`` (or the default one to ``target``) from the state ``x``."""
-        start = classify(x, tol=0.5, rate_tol=3.0) or None
-        self.chain = parse_path(path, start=start if not path else None, target=target)
-        if start is not None and path and self.chain[0] != start:
-            raise ValueError(f'path {path} starts at {self.chain[0]} but the state is at {start}')
-        self.leg = 0
-        self.leg_times = []
-        self.log = []
-        self.recoveries = 0
-        self._recovering = False
-        self.abort_reason = ''
-        self.hold_time = 0.0
-        if len(self.chain) == 1:
-            self._enter(t, self._hold_phase(self.chain[0]), x)
-        else:
-            self._begin_leg(t, x)
-
-    def abort(self, t, reason):
-        self.abort_reason = reason
-        self._enter(t, 'aborted', None)
+        self._last_th2: float | None = None
 
     @property
-    def target(self):
+    def phase(self) -> str:
+        """``idle``, a law's phase (module docstring) or ``aborted`` (read-only)."""
+        return self.machine.phase
+
+    @property
+    def log(self) -> list[Transition]:
+        """Every phase entry: ``Transition(t, source, target, reason)``, since :meth:`start`."""
+        return self.machine.log
+
+    @property
+    def abort_reason(self) -> str:
+        """Why the machine aborted, or why the last goal was refused; ``''`` if neither."""
+        return self._refused or self.machine.abort_reason or ''
+
+    # -- control flow ----------------------------------------------------------------------
+    def start(self, t: float, x, path: str | None = None, target: str | None = None) -> None:
+        """Begin the chain ``path`` (or the default one to ``target``) from the state ``x``.
+
+        Raises
+        ------
+        ValueError
+            An unknown or unimplemented chain, or one not starting where ``x`` is; the machine
+            is then unchanged (:meth:`refuse` reports it).
+        """
+        start = classify(x, tol=START_TOL, rate_tol=START_RATE_TOL) or None
+        chain = parse_path(path, start=start if not path else None, target=target)
+        if start is not None and path and chain[0] != start:
+            raise ValueError(f'path {path} starts at {chain[0]} but the state is at {start}')
+        self.chain = chain
+        self.machine.reset()
+        self.leg = 0
+        self.leg_times = []
+        self.recoveries = 0
+        self._recovering = False
+        self._refused = ''
+        self.hold_time = 0.0
+        why = f'start {"-".join(chain)}'
+        if len(chain) == 1:
+            self._enter(t, HOLD_PHASES[chain[0]], x, f'{why}: hold {chain[0]}')
+        else:
+            self._begin_leg(t, x, why)
+
+    def abort(self, t: float, reason: str) -> bool:
+        """Stop commanding (zero torque from now on); False if already aborted."""
+        return self.machine.abort(t, reason)
+
+    def refuse(self, t: float, reason: str) -> None:
+        """A goal that could not start: abort (if still running) and report ``reason``."""
+        self._refused = reason
+        self.abort(t, reason)
+
+    @property
+    def target(self) -> str:
         return self.chain[-1] if self.chain else ''
 
     @property
-    def leg_target(self):
+    def leg_target(self) -> str:
         return self.chain[min(self.leg + 1, len(self.chain) - 1)] if self.chain else ''
 
     @property
-    def path_taken(self):
+    def final_leg(self) -> bool:
+        """True once the current leg is the chain's last (or the chain has one target)."""
+        return self.leg >= len(self.chain) - 1
+
+    @property
+    def path_taken(self) -> str:
         """Paper path labels of the legs begun so far, e.g. ``'11,9'``."""
         return ','.join(LEGS[(a, b)][0] for a, b in
                         zip(self.chain[:self.leg + 2], self.chain[1:self.leg + 2], strict=False))
 
-    def _begin_leg(self, t, x):
+    def _begin_leg(self, t: float, x, why: str) -> None:
         a, b = self.chain[self.leg], self.chain[self.leg + 1]
         self.t_leg = t
         self.t_reached = None
         self.t_hold = None
         self._turns = 0.0
         self._recovering = False
-        self._enter(t, LEGS[(a, b)][1], x)
+        self._enter(t, LEGS[(a, b)][1], x, f'{why}: leg {a}->{b} (path {LEGS[(a, b)][0]})')
 
-    def _enter(self, t, phase, x):
-        self.phase = phase
-        self.t_phase = t
-        self.log.append((t, phase))
+    def _enter(self, t: float, phase: str, x, reason: str) -> None:
+        self.machine.enter(t, phase, reason)
         if x is not None and phase.startswith('stabilize'):
+            # Hold the arm where it is, at its nearest multiple of 2 pi.
             self.arm_ref = 2.0 * math.pi * round(x[0] / (2.0 * math.pi))
         self._near = False
 
-    def _hold_phase(self, name):
-        return {'UD': 'stabilize_UD', 'UU': 'stabilize_UU', 'DD': 'stabilize_DD',
-                'LC': 'limit_cycle'}[name]
-
     # -- the laws ------------------------------------------------------------------------
-    def _alpha(self):
+    def _alpha(self) -> float:
         return self.config.alpha_lc if self.leg_target == 'LC' else self.config.alpha_uu
 
-    def _link2_law(self, x, alpha, drain=False):
+    def _link2_law(self, x, alpha: float, drain: bool = False) -> float:
         """Two-step rule: near Up-Down the link-2 energy law, far from it the robust law.
 
         Both act through the robust link-1 law: near Up-Down its reference tilt of link 1 is
@@ -270,16 +407,17 @@ class DoubleTransfer:
         ``dU2/dt = -m2 l2 cos(theta2) theta2' a_joint2``), far from it the reference is upright.
         """
         c, p = self.config, self.p
-        d = abs(dc.wrap(x[1])) + 0.2 * abs(x[4])
+        d = abs(dc.wrap(x[1])) + c.near_ud_rate * abs(x[4])
         if self._near:
-            self._near = d < 1.5 * c.near_ud
+            self._near = d < c.near_ud_hysteresis * c.near_ud
         else:
             self._near = d < c.near_ud
         ref = 0.0
         if self._near:
             u2d = 0.0 if drain else 2.0 * p.m2 * p.g * p.l2 + alpha
             e = dc.link2_energy(x, p) - u2d
-            if not drain and abs(x[5]) < 0.2 and abs(dc.wrap(x[2] - math.pi)) < 0.05:
+            if (not drain and abs(x[5]) < c.kick_rate
+                    and abs(dc.wrap(x[2] - math.pi)) < c.kick_angle):
                 ref = c.tilt_max  # the law vanishes at theta2' = 0: start link 2 swinging
             else:
                 # Phase lead: the tilt follows its reference with a lag, so use the rate of
@@ -291,7 +429,8 @@ class DoubleTransfer:
         self.theta1_ref = ref
         return self.robust(x, theta0_ref=self.arm_ref, theta1_ref=ref)
 
-    def _control(self, t, x):
+    def _control(self, t: float, x) -> float:
+        """The phase's law: the arm acceleration [rad/s^2], saturated at ``v_max``."""
         c, p, ph = self.config, self.p, self.phase
         if ph == 'swing_up':
             v = dc.link1_energy_law(x, p, c.k_e1, c.v_swing, kick=c.kick) - c.k_arm * x[3]
@@ -307,69 +446,74 @@ class DoubleTransfer:
             v = dc.link1_energy_law(x, p, c.k_e1, c.v_max, e_target=0.0) - c.k_arm * x[3]
         elif ph == 'stabilize_DD':
             e1 = dc.link1_energy(x, p)
-            v = (-2.0 * dc.sat(x[0] - self.arm_ref, 1.0) - 3.0 * x[3]
-                 + dc.sat(c.k_e1 * e1 * math.cos(x[1]) * x[4], 0.3 * c.v_max))
+            v = (-DD_ARM_KP * dc.sat(x[0] - self.arm_ref, DD_ARM_CLIP) - DD_ARM_KD * x[3]
+                 + dc.sat(c.k_e1 * e1 * math.cos(x[1]) * x[4], DD_BRAKE_SHARE * c.v_max))
         else:
             return 0.0
         return dc.sat(v, c.v_max)
 
     # -- guards ----------------------------------------------------------------------------
-    def _at(self, name, x):
+    def _at(self, name: str, x) -> bool:
+        """The state holds the target ``name`` (LC: ``lc_turns`` turns in the limit cycle)."""
         c = self.config
         if name == 'LC':
             return self.phase == 'limit_cycle' and self._turns >= c.lc_turns
         eq = df.EQUILIBRIA[name]
         return (abs(dc.wrap(x[1] - eq[1])) < c.settle_tol
                 and abs(dc.wrap(x[2] - eq[2])) < c.settle_tol
-                and abs(x[4]) < 1.0 and abs(x[5]) < 1.0)
+                and abs(x[4]) < c.settle_rate and abs(x[5]) < c.settle_rate)
 
-    def _transitions(self, t, x):
+    def _transitions(self, t: float, x) -> None:
         c, ph = self.config, self.phase
         th1, th2 = dc.wrap(x[1]), dc.wrap(x[2] - math.pi)
         # Guards first: link 1 fell during a link-2 law, or the arm ran away.
-        if ph in ('pump_link2', 'drain_link2', 'limit_cycle') and abs(th1) > 1.2:
+        if ph in ('pump_link2', 'drain_link2', 'limit_cycle') and abs(th1) > c.link1_fell:
             self._recover(t, x, f'link 1 fell in {ph}')
-        elif ph not in ('release', 'stabilize_DD') and abs(x[3]) > c.arm_rate_max:
+        elif ph not in UNGUARDED_PHASES and abs(x[3]) > c.arm_rate_max:
             self._recover(t, x, f'arm ran away in {ph}')
-        elif ph == 'swing_up' and abs(th1) < c.capture_ud and abs(x[4]) < 4.0:
-            self._enter(t, 'stabilize_UD', x)
+        elif ph == 'swing_up' and abs(th1) < c.capture_ud and abs(x[4]) < c.capture_ud_rate:
+            self._enter(t, 'stabilize_UD', x, 'link 1 captured at Up-Down')
         elif ph == 'pump_link2':
             if self.leg_target == 'UU':
                 e = self.lqr_uu.error(x, self.arm_ref)
                 e[0] = 0.0
-                if (abs(dc.wrap(x[2])) < c.capture_uu and abs(th1) < 0.3
+                if (abs(dc.wrap(x[2])) < c.capture_uu and abs(th1) < c.capture_uu_th1
                         and float(e @ self.lqr_uu.P @ e) < c.capture_uu_v):
-                    self._enter(t, 'stabilize_UU', x)
+                    self._enter(t, 'stabilize_UU', x, 'link 2 captured at Up-Up')
             elif self.leg_target == 'LC' and dc.link2_energy(x, self.p) > (
-                    2.0 * self.p.m2 * self.p.g * self.p.l2 + 0.5 * self._alpha()):
-                self._enter(t, 'limit_cycle', x)
+                    2.0 * self.p.m2 * self.p.g * self.p.l2 + c.lc_entry * self._alpha()):
+                self._enter(t, 'limit_cycle', x, 'link 2 energy turns it over')
                 self._turns = 0.0
         elif ph == 'drain_link2':
-            if abs(th1) < 0.3 and abs(th2) < 0.3 and abs(x[5]) < 1.5:
-                self._enter(t, 'stabilize_UD', x)
-        elif ph == 'release' and dc.link1_energy(x, self.p) < 0.05 * dc.link1_energy_ud(self.p):
-            self._enter(t, 'stabilize_DD', x)
+            if (abs(th1) < c.capture_drain and abs(th2) < c.capture_drain
+                    and abs(x[5]) < c.capture_drain_rate):
+                self._enter(t, 'stabilize_UD', x, 'link 2 drained, captured at Up-Down')
+        elif ph == 'release' and dc.link1_energy(x, self.p) < (
+                c.release_energy * dc.link1_energy_ud(self.p)):
+            self._enter(t, 'stabilize_DD', x, 'link-1 energy drained')
         # Falling out of a stabilised equilibrium: back to the leg's transfer law.
-        elif ph == 'stabilize_UD' and abs(th1) > 0.8:
+        elif ph == 'stabilize_UD' and abs(th1) > c.fallback_angle:
             self._fallback(t, x)
-        elif ph == 'stabilize_UU' and (abs(th1) > 0.8 or abs(dc.wrap(x[2])) > 0.8):
+        elif ph == 'stabilize_UU' and (abs(th1) > c.fallback_angle
+                                       or abs(dc.wrap(x[2])) > c.fallback_angle):
             self._fallback(t, x)
 
-    def _fallback(self, t, x):
+    def _fallback(self, t: float, x) -> None:
         """Lost a stabilised equilibrium: back to the leg's law, or recover link 1 first."""
+        why = f'fell out of {self.phase}'
         if len(self.chain) < 2:
-            self._recover(t, x, f'fell out of {self.phase}')
+            self._recover(t, x, why)
             return
         self._reopen_last_leg(t)
         a, b = self.chain[self.leg], self.chain[self.leg + 1]
         first = LEGS[(a, b)][1]
-        if first == 'swing_up' or abs(dc.wrap(x[1])) > 1.2:
-            self._recover(t, x, f'fell out of {self.phase}')
+        if first == 'swing_up' or abs(dc.wrap(x[1])) > self.config.link1_fell:
+            self._recover(t, x, why)
         else:
-            self._enter(t, first, x)
+            self._enter(t, first, x, f'{why}: back to the law of {a}->{b}')
 
-    def _reopen_last_leg(self, t):
-        if len(self.chain) >= 2 and self.leg >= len(self.chain) - 1:
+    def _reopen_last_leg(self, t: float) -> None:
+        if len(self.chain) >= 2 and self.final_leg:
             # Lost the final target: redo the last leg (its hold starts again).
             self.leg = len(self.chain) - 2
             if self.leg_times:
@@ -378,7 +522,7 @@ class DoubleTransfer:
             self.t_reached = None
             self.t_hold = None
 
-    def _recover(self, t, x, why):
+    def _recover(self, t: float, x, why: str) -> None:
         """Link 1 fell (or the arm ran away): swing it up again to Up-Down, then resume the
         current leg from there (at most ``max_recoveries`` times, then abort)."""
         self.recoveries += 1
@@ -389,9 +533,9 @@ class DoubleTransfer:
         self._recovering = True
         self.t_leg = t
         self.t_hold = None
-        self._enter(t, 'swing_up', x)
+        self._enter(t, 'swing_up', x, f'{why}: recovery {self.recoveries}')
 
-    def _check_recovered(self, t, x):
+    def _check_recovered(self, t: float, x) -> None:
         """After a recovery swing-up: resume the leg once Up-Down has been held ``dwell``."""
         if not self._recovering or self.phase != 'stabilize_UD':
             return
@@ -403,20 +547,20 @@ class DoubleTransfer:
                 self._t_ud = None
                 if self.leg_target != 'UD' and self.leg < len(self.chain) - 1:
                     # Every leg not ending at UD starts, from UD, with the link-2 law.
-                    self._enter(t, 'pump_link2', x)
+                    self._enter(t, 'pump_link2', x, 'recovered: Up-Down held')
         else:
             self._t_ud = None
 
-    def _track_turns(self, x):
+    def _track_turns(self, x) -> None:
         if self._last_th2 is not None:
             self._turns += abs(dc.wrap(x[2] - self._last_th2)) / (2.0 * math.pi)
         self._last_th2 = x[2]
 
     # -- one period ------------------------------------------------------------------------
-    def step(self, t, x):
+    def step(self, t: float, x) -> float:
         """Motor torque [N m] answering the state ``x`` at time ``t`` [s]."""
         x = np.asarray(x, dtype=float)
-        if self.phase in ('idle', 'aborted', 'done'):
+        if self.phase in ('idle', 'aborted'):
             self.effort = 0.0
             return 0.0
         if not np.all(np.isfinite(x)):
@@ -433,9 +577,9 @@ class DoubleTransfer:
         self._update_progress(t, x)
         return self.effort
 
-    def _update_progress(self, t, x):
+    def _update_progress(self, t: float, x) -> None:
         c = self.config
-        final = self.leg >= len(self.chain) - 1
+        final = self.final_leg
         name = self.chain[-1] if final else self.leg_target
         at = self._at(name, x)
         eq = classify(x)
@@ -455,23 +599,24 @@ class DoubleTransfer:
             last = self.leg == len(self.chain) - 2
             done = at and self.hold_time >= (0.0 if (last or name == 'LC') else c.dwell)
             if done:
+                a = self.chain[self.leg]
                 self.leg_times.append({
-                    'path': LEGS[(self.chain[self.leg], name)][0],
-                    'from': self.chain[self.leg], 'to': name,
+                    'path': LEGS[(a, name)][0], 'from': a, 'to': name,
                     't_start': self.t_leg, 't_reached': self.t_reached,
                 })
                 self.leg += 1
-                if self.leg >= len(self.chain) - 1:
+                if self.final_leg:
                     self.t_hold = t
                     self.t_reached = t
                     self.hold_time = 0.0
-                    self._enter(t, self._hold_phase(self.chain[-1]), x)
+                    self._enter(t, HOLD_PHASES[self.chain[-1]], x,
+                                f'{a}->{name} reached: hold {name}')
                 else:
-                    self._begin_leg(t, x)
+                    self._begin_leg(t, x, f'{a}->{name} reached')
         elif self.t_reached is None and t - self.t_leg > c.leg_timeout:
             self.abort(t, f'target {name} not reached')
 
-    def status(self):
+    def status(self) -> dict:
         """Quantities for ``~/status`` and the figures."""
         return {'phase': self.phase, 'equilibrium': self.equilibrium, 'effort': self.effort,
                 'v': self.v, 'leg': self.leg, 'hold_time': self.hold_time,
