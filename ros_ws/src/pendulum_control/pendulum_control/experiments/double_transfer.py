@@ -1,6 +1,8 @@
 """The double pendulum state transfers in the controller node (seed 001, Sec. III).
 
-Wiring of :class:`pendulum_control.core.double_transfer.DoubleTransfer`: it answers every
+Wiring of the controller core :class:`pendulum_control.core.double_controller.DoubleController`
+(the transfer machine :class:`pendulum_control.core.double_transfer.DoubleTransfer`, the goal
+start, the finish rule; the offline loop runs the same core): it answers every
 ``joint_states`` message with one ``joint_commands`` message carrying the stamp of the state it
 answers, publishes ``~/status`` (``pendulum_msgs/ControllerStatus``; ``energy`` = link-1 energy,
 ``energy_reference`` = its Up-Down value, ``rho`` = ``[U2, theta1_ref, hold_time]``) and offers
@@ -12,7 +14,6 @@ Between goals the machine keeps holding the last target (the plant is never left
 once a transfer has started).
 """
 
-import math
 import threading
 
 import numpy as np
@@ -27,6 +28,7 @@ from rclpy.task import Future
 from sensor_msgs.msg import JointState
 
 from pendulum_control.core import double_control as dc
+from pendulum_control.core.double_controller import DoubleController
 from pendulum_control.core.double_transfer import TARGETS, DoubleConfig, DoubleTransfer
 
 PARAMETERS = [
@@ -53,16 +55,15 @@ class DoubleTransferExperiment:
         self.config = self._read_config()
         node.add_on_set_parameters_callback(self._on_set_parameters)
         self._lock = threading.Lock()
-        self.machine = DoubleTransfer(self.model, self.config)
-        self.armed = False
-        self._pending = None          # (path, target) to start on the next state
-        self._t0 = None
+        # The per-tick logic (shared with the offline loop); a transfer started while unarmed
+        # gets a machine with the config of that moment.
+        self.core = DoubleController(lambda: DoubleTransfer(self.model, self.config),
+                                     node.get_parameter('hold_time').value)
         self._last_t = None
         self._n_states = 0
         self._done = None
         self._goal = None
         self._last_feedback_t = -1.0
-        self._goal_t0 = 0.0
         self._cmd = JointCommand()
         self._cmd_pub = node.create_publisher(JointCommand, 'joint_commands',
             COMMAND_PUBLISHER_QOS)
@@ -74,7 +75,21 @@ class DoubleTransferExperiment:
             goal_callback=self._on_goal, cancel_callback=self._on_cancel)
         path = node.get_parameter('autostart_path').value
         if path:
-            self._pending = (path, None)
+            self.core.request(path)
+
+    @property
+    def machine(self) -> DoubleTransfer:
+        """The transfer machine of the current (or last) goal."""
+        return self.core.machine
+
+    @property
+    def armed(self) -> bool:
+        """A transfer has started: every state is answered from now on."""
+        return self.core.armed
+
+    @property
+    def _goal_t0(self) -> float:
+        return self.core.t_start
 
     # -- parameters ------------------------------------------------------------------------
     def _read_config(self, changes=None):
@@ -104,40 +119,29 @@ class DoubleTransferExperiment:
         return result
 
     # -- the loop --------------------------------------------------------------------------
-    def _on_state(self, msg):
+    def _on_state(self, msg: JointState) -> None:
         if len(msg.position) < 3 or len(msg.velocity) < 3:
             return
         t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-        x = np.array([*msg.position[:3], *msg.velocity[:3]], dtype=float)
         with self._lock:
             self._last_t = t
-            if self._pending is not None:
-                path, target = self._pending
-                self._pending = None
-                try:
-                    if not self.armed:
-                        self.machine = DoubleTransfer(self.model, self.config)
-                    self.machine.start(t, x, path=path or None, target=target)
-                    self.armed = True
-                    self._goal_t0 = t
-                except ValueError as exc:
-                    self.node.get_logger().error(f'transfer not started: {exc}')
-                    self.machine.abort(t, str(exc))
-                    self._finish()
-            if not self.armed:
-                return
-            effort = self.machine.step(t, x)
-            if not math.isfinite(effort):
-                self.machine.abort(t, 'non-finite effort')
-                effort = 0.0
-            m = self.machine
-            finished = (m.phase == 'aborted' or (
-                m.leg >= len(m.chain) - 1
-                and m.hold_time >= self.node.get_parameter('hold_time').value))
+            core = self.core
+            core.hold_time = self.node.get_parameter('hold_time').value
+            answer = core.answer(t, msg.position, msg.velocity)
+            refused = core.take_refusal()
+            armed = core.armed
+            m = core.machine
+        if refused:
+            self.node.get_logger().error(f'transfer not started: {refused}')
+        if not armed:
+            if answer.finished:
+                self._finish()
+            return
+        x = np.array([*msg.position[:3], *msg.velocity[:3]], dtype=float)
         cmd = self._cmd
         cmd.header.stamp = self.node.get_clock().now().to_msg()
         cmd.state_stamp = msg.header.stamp
-        cmd.effort = [float(effort)]
+        cmd.effort = list(answer.effort)
         self._cmd_pub.publish(cmd)
         self._n_states += 1
         if self._n_states % self.node.get_parameter('status_decimation').value == 0:
@@ -146,7 +150,7 @@ class DoubleTransferExperiment:
             self._last_feedback_t = t
             fb = StateTransfer.Feedback(phase=m.phase, equilibrium=m.equilibrium)
             self._goal.publish_feedback(fb)
-        if finished:
+        if answer.finished:
             self._finish()
 
     def _finish(self):
@@ -186,7 +190,7 @@ class DoubleTransferExperiment:
         goal = handle.request
         with self._lock:
             self._done = Future()
-            self._pending = (goal.path.strip(), goal.target.upper())
+            self.core.request(goal.path.strip(), goal.target.upper())
         self._goal = handle
         await self._done
         self._goal = None
