@@ -190,18 +190,9 @@ def classify(x, tol: float = 0.25, rate_tol: float = 1.5) -> str:
 HOLD_PHASES = {'DD': 'stabilize_DD', 'UD': 'stabilize_UD', 'UU': 'stabilize_UU',
                'LC': 'limit_cycle'}
 
-# The phases each leg's law runs through, in order: the first is the leg's (LEGS), each capture
-# moves to the next, the last holds the leg's target.
-LEG_PHASES = {
-    ('DD', 'UD'): ('swing_up', 'stabilize_UD'),
-    ('UD', 'UU'): ('pump_link2', 'stabilize_UU'),
-    ('UD', 'LC'): ('pump_link2', 'limit_cycle'),
-    ('LC', 'UU'): ('pump_link2', 'stabilize_UU'),
-    ('LC', 'UD'): ('drain_link2', 'stabilize_UD'),
-    ('UU', 'LC'): ('pump_link2', 'limit_cycle'),
-    ('UU', 'UD'): ('drain_link2', 'stabilize_UD'),
-    ('UD', 'DD'): ('release', 'stabilize_DD'),
-}
+# The phases each leg's law runs through, in order: the leg's first (LEGS), whose capture moves
+# to the hold of the leg's target.
+LEG_PHASES = {leg: (first, HOLD_PHASES[leg[1]]) for leg, (_, first) in LEGS.items()}
 
 # A recovery swings link 1 up again and holds Up-Down before the leg resumes.
 RECOVERY_PHASES = ('swing_up', 'stabilize_UD')
