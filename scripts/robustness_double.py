@@ -3,9 +3,10 @@
 
 Every run is what a lockstep ROS run of ``config/double.yaml`` does, minus the transport: the
 plant node's :class:`pendulum_sim.core.hardware.SimulatedPlant` (with the seed's
-:class:`Imperfections`) steps at the file's period, and the controller core
-(:class:`pendulum_control.core.double_transfer.DoubleTransfer`, designed on the nominal model)
-answers every reading with the effort applied over the next period. The initial state is
+:class:`Imperfections`) steps at the file's period, and the controller node's core
+(:class:`pendulum_control.core.double_controller.DoubleController`, its machine designed on the
+nominal model) answers every reading with the effort applied over the next period, in the loop
+the nodes share (:func:`pendulum_control.core.loop.run_closed_loop`). The initial state is
 Down-Down plus a seeded perturbation (link angles N(0, 0.05 rad), link rates N(0, 0.2 rad/s),
 arm angle U(-pi, pi)). A run succeeds when the chain's final target has been held ``--hold``
 seconds without an abort.
@@ -24,7 +25,9 @@ import sys
 import time
 
 import numpy as np
+from pendulum_control.core.double_controller import DoubleController
 from pendulum_control.core.double_transfer import DoubleConfig, DoubleTransfer
+from pendulum_control.core.loop import run_closed_loop
 from pendulum_sim.core import double_furuta as df
 from pendulum_sim.core.hardware import SimulatedPlant
 from pendulum_sim.core.models import make_params
@@ -76,37 +79,37 @@ def initial_state(seed):
     return x
 
 
-def run_chain(setup, chain, fields, seed, hold):
-    """One chain from the seed's initial state with the imperfections ``fields``; a dict."""
+def run_chain(setup: dict, chain: str, fields, seed: int, hold: float) -> dict:
+    """One chain from the seed's initial state with the imperfections ``fields``; a dict.
+
+    The loop is the nodes' (:func:`run_closed_loop` with the controller node's core); a run
+    with no result within the legs' timeouts, dwells and ``hold`` is aborted.
+    """
     period = setup['period']
     imp = imperfections(fields, seed, delay=period)
     hw = SimulatedPlant(df, make_params(df, setup['plant_parameter_set']), period,
                         setup['max_effort'], imp, x0=initial_state(seed),
                         substeps=setup['substeps'])
     config = DoubleConfig.from_dict(setup['double'])
-    machine = DoubleTransfer(make_params(df, setup['controller_parameter_set']), config)
+    model = make_params(df, setup['controller_parameter_set'])
+    ctrl = DoubleController(lambda: DoubleTransfer(model, config), hold)
+    ctrl.request(chain)
     n_legs = len(chain.split('-')) - 1
     t_final = n_legs * (config.leg_timeout + config.dwell) + hold + 1.0
-    r = hw.read()
-    machine.start(r.time, np.concatenate([r.position, r.velocity]), path=chain)
     peak = 0.0
-    while True:
-        r = hw.read()
-        x = np.concatenate([r.position, r.velocity])
-        u = machine.step(r.time, x)
-        if not np.isfinite(u):
-            machine.abort(r.time, 'non-finite effort')
-        peak = max(peak, abs(u))
-        if machine.phase == 'aborted' or not np.all(np.isfinite(hw.x)):
-            break
-        if machine.leg >= n_legs and machine.hold_time >= hold:
-            break
-        if r.time > t_final:
-            machine.abort(r.time, f'no result within {t_final:g} s')
-            break
-        hw.write([u])
-        hw.advance()
-    success = machine.leg >= n_legs and machine.hold_time >= hold and machine.phase != 'aborted'
+
+    def watch(tick, reading, answer, plant):
+        nonlocal peak
+        peak = max(peak, abs(answer.effort[0]))
+        return reading.time > t_final and not answer.finished
+
+    result = run_closed_loop(hw, ctrl, on_tick=watch)
+    machine = ctrl.machine
+    if result.stop == 'observer':
+        machine.abort(result.t, f'no result within {t_final:g} s')
+    elif result.stop == 'diverged':
+        machine.abort(hw.t, 'non-finite state')
+    success = ctrl.succeeded
     legs = [{k: leg[k] for k in ('path', 'to', 't_start', 't_reached')}
             for leg in machine.leg_times]
     out = {
