@@ -1,4 +1,5 @@
-"""The double pendulum transfer machine, closed loop offline (same laws as the node)."""
+"""The double pendulum transfer machine: its declared phases, and closed loop offline
+(``double_sim.run``: the nodes' core and plant class in the loop they share)."""
 
 import math
 
@@ -54,6 +55,11 @@ def test_chains_reach_and_hold(path):
     assert r['success'], (r['abort_reason'], r['machine'].log)
     assert [leg['to'] for leg in r['leg_times']] == path.split('-')[1:]
     assert r['hold_s'] >= 5.0
+
+
+def test_a_chain_the_start_cannot_begin_is_an_error():
+    with pytest.raises(ValueError, match='starts at UD'):
+        double_sim.run('UD-UU', x0=_start('DD'), t_final=0.1)
 
 
 def test_limit_cycle_period_follows_alpha():
