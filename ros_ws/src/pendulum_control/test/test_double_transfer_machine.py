@@ -137,9 +137,12 @@ def test_machine_phase_is_read_only_and_the_log_gives_reasons():
 def test_a_refused_chain_leaves_the_machine_and_reports_why():
     m = DoubleTransfer(df.DoubleFurutaParams())
     m.start(0.0, _start('DD'), path='DD-UD')
+    with pytest.raises(ValueError, match='unknown equilibrium'):
+        m.start(1.0, _start('DD'), path='DD-XX')
+    assert m.chain == ['DD', 'UD'] and m.phase == 'swing_up'
     with pytest.raises(ValueError, match='starts at UD'):
         m.start(1.0, _start('DD'), path='UD-UU')
-    assert m.chain == ['DD', 'UD'] and m.phase == 'swing_up'
+    assert m.chain == ['UD', 'UU'] and m.phase == 'swing_up'   # the chain named in the report
     m.abort(1.0, 'first')
     m.refuse(2.0, 'bad path')                       # already aborted: the refusal is reported
     assert m.abort_reason == 'bad path' and len(m.log) == 2

@@ -22,6 +22,11 @@ A leg ends when the machine has *held* its target for ``dwell`` seconds (the fin
 until the machine is stopped; ``hold_time`` reports how long). The paper's two-step rule
 (Sec. III 2.4) is :meth:`DoubleTransfer._link2_law`: the energy term only acts while
 ``(theta1, theta1')`` are near Up-Down; the robust link-1 law acts always.
+
+The phases and every move between them are declared (:data:`TRANSITIONS`) and kept by a
+:class:`~pendulum_control.core.phases.PhaseMachine`, which logs each move with its time and
+reason. The per-tick logic around the machine (goal start, finish rule) is
+:class:`pendulum_control.core.double_controller.DoubleController`.
 """
 
 from dataclasses import dataclass, fields
@@ -196,7 +201,7 @@ LEG_PHASES = {leg: (first, HOLD_PHASES[leg[1]]) for leg, (_, first) in LEGS.item
 
 # A recovery swings link 1 up again and holds Up-Down before the leg resumes.
 RECOVERY_PHASES = ('swing_up', 'stabilize_UD')
-# The way down has no recovery: its laws let the arm run and link 1 fall on purpose.
+# The way down has no recovery guard: link 1 is let fall there on purpose.
 UNGUARDED_PHASES = ('release', 'stabilize_DD')
 
 
@@ -320,14 +325,15 @@ class DoubleTransfer:
         Raises
         ------
         ValueError
-            An unknown or unimplemented chain, or one not starting where ``x`` is; the machine
-            is then unchanged (:meth:`refuse` reports it).
+            An unknown or unimplemented chain (the machine unchanged), or one not starting
+            where ``x`` is (the machine unchanged but for ``chain``, kept for the report);
+            :meth:`refuse` then aborts with the reason.
         """
         start = classify(x, tol=START_TOL, rate_tol=START_RATE_TOL) or None
-        chain = parse_path(path, start=start if not path else None, target=target)
-        if start is not None and path and chain[0] != start:
-            raise ValueError(f'path {path} starts at {chain[0]} but the state is at {start}')
-        self.chain = chain
+        self.chain = parse_path(path, start=start if not path else None, target=target)
+        if start is not None and path and self.chain[0] != start:
+            raise ValueError(f'path {path} starts at {self.chain[0]} but the state is at {start}')
+        chain = self.chain
         self.machine.reset()
         self.leg = 0
         self.leg_times = []
