@@ -6,8 +6,11 @@ The observer reads only what the paper's rig measures: the two SCARA encoder ang
 ``joint_states`` and the tip position the vision node publishes on ``/vision/tip`` (stamped with
 the image time, i.e. the plant time of the state the frame shows; applied at that stamp).
 
-Phases: ``idle`` (not commanding) -> ``balancing`` (armed) -> ``fallen`` (an estimated pendulum
-angle beyond ``fall_angle``: zero torque, still answering so that lockstep goes on) or ``stopped``.
+Phases, fall rule and observer updates are the core's
+(:class:`pendulum_control.core.spherical_balance.SphericalController`): ``idle`` (not
+commanding) -> ``armed`` -> ``balancing`` (from the first state) -> ``fallen`` (an estimated
+pendulum angle beyond ``fall_angle``: zero torque, still answering so that lockstep goes on);
+``stopped`` by the stop service. This node holds the transport.
 With ``camera_sync`` (lockstep) a state waits for the camera's reading of a recent state before
 it is answered, so the measurement delay in plant time stays bounded whatever the wall-clock
 speed of the vision process. Arming: ``autostart`` (at the first state), or the
@@ -22,7 +25,6 @@ import threading
 import time
 
 from geometry_msgs.msg import PointStamped
-import numpy as np
 from pendulum_common.params import ParameterSpec, declare_all
 from pendulum_common.qos import COMMAND_PUBLISHER_QOS, STATE_QOS, STATUS_PUBLISHER_QOS
 from pendulum_msgs.msg import ControllerStatus, JointCommand
@@ -32,6 +34,7 @@ from rcl_interfaces.msg import SetParametersResult
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
+from pendulum_control.core.spherical_balance import SphericalController, TipMeasurement
 from pendulum_control.core.spherical_lqg import SphericalBalancer, SphericalLqgConfig
 
 PARAMETERS = [
@@ -57,7 +60,12 @@ PARAMETERS = [
 
 
 class SphericalBalanceExperiment:
-    """ROS wiring of :class:`pendulum_control.core.spherical_lqg.SphericalBalancer`."""
+    """ROS wiring of :class:`pendulum_control.core.spherical_balance.SphericalController`.
+
+    The phases, the fall rule and the observer's updates are the core's; this class holds the
+    transport: subscriptions, services, the camera-synchronised hold (on wall time) and
+    publishing.
+    """
 
     name = 'spherical_balance'
 
@@ -71,9 +79,10 @@ class SphericalBalanceExperiment:
         self.config = SphericalLqgConfig.from_dict(
             {k: node.get_parameter(f'lqg.{k}').value for k in SphericalLqgConfig().to_dict()})
         self.period = g('period')
-        self.balancer = SphericalBalancer(self.model, self.period, 1.0 / g('camera_rate'),
-                                          self.config, history_s=g('history'))
-        self.fall_angle = g('fall_angle')
+        self.core = SphericalController(
+            SphericalBalancer(self.model, self.period, 1.0 / g('camera_rate'), self.config,
+                              history_s=g('history')),
+            fall_angle=g('fall_angle'))
         self.camera_sync = g('camera_sync')
         self.sync_timeout = g('camera_sync_timeout')
         self._held = None          # (state msg, wall time) waiting for its tip reading
@@ -82,12 +91,6 @@ class SphericalBalanceExperiment:
         node.add_on_set_parameters_callback(self._on_set_parameters)
 
         self._lock = threading.Lock()
-        self.phase = 'idle'
-        self.armed = False
-        self.t0 = None
-        self.t_last = None
-        self.balanced_since = None
-        self.tips = 0
         self._n_states = 0
         self._cmd = JointCommand()
         self._cmd_pub = node.create_publisher(JointCommand, 'joint_commands',
@@ -101,7 +104,22 @@ class SphericalBalanceExperiment:
         if self.camera_sync > 0:
             node.create_timer(0.01, self._check_held)
         if g('autostart'):
-            self.arm()
+            self.arm('autostart')
+
+    @property
+    def balancer(self):
+        """The core's LQ regulator and observer."""
+        return self.core.balancer
+
+    @property
+    def phase(self):
+        """The core's phase (``idle``, ``armed``, ``balancing``, ``fallen``, ``stopped``)."""
+        return self.core.phase
+
+    @property
+    def armed(self):
+        """Whether the controller commands (armed, balancing or fallen)."""
+        return self.core.armed
 
     def _on_set_parameters(self, params):
         for p in params:
@@ -111,38 +129,33 @@ class SphericalBalanceExperiment:
         return SetParametersResult(successful=True)
 
     # -- the experiment -------------------------------------------------------------------------
-    def arm(self):
+    def arm(self, reason='start service'):
+        """Start a new run of the core; False if it was already commanding."""
         with self._lock:
-            self.balancer.observer.reset()
-            self.phase = 'balancing'
-            self.armed = True
-            self.t0 = None
+            if not self.core.arm(reason):
+                return False
             self._held = None
             self._newest_tip = -math.inf
         self.node.get_logger().info('spherical balance armed')
+        return True
 
     def _on_start(self, request, response):
-        if self.armed:
-            response.success, response.message = False, 'already balancing'
-        else:
-            self.arm()
+        if self.arm('start service'):
             response.success, response.message = True, 'balancing'
+        else:
+            response.success, response.message = False, 'already balancing'
         return response
 
     def _on_stop(self, request, response):
         with self._lock:
-            was = self.armed
-            self.armed = False
-            if self.phase == 'balancing':
-                self.phase = 'stopped'
+            was = self.core.stop('stop service')
         response.success, response.message = was, 'stopped' if was else 'was not balancing'
         return response
 
     def _on_tip(self, msg):
         t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
         with self._lock:
-            if self.armed and self.balancer.tip(t, (msg.point.x, msg.point.y)):
-                self.tips += 1
+            self.core.notify(TipMeasurement(t, (msg.point.x, msg.point.y)))
             self._newest_tip = max(self._newest_tip, t)
         self._check_held()
 
@@ -153,8 +166,10 @@ class SphericalBalanceExperiment:
     # once a tip reading stamped at most camera_sync before it has arrived (the camera's latency
     # plus one frame period is enough: the camera publishes that frame on receiving the same
     # state, so nothing waits in a circle), bounding the delay the observer sees in plant time.
+    # The first state of a run is answered at once: it is the one the run is counted from.
     def _tip_ready(self, t):
-        if self.t0 is None or t - self.camera_sync < self.t0:
+        t0 = self.core.t0
+        if t0 is None or t - self.camera_sync < t0:
             return True
         return self._newest_tip >= t - self.camera_sync - 1e-9
 
@@ -174,10 +189,8 @@ class SphericalBalanceExperiment:
     def _on_state(self, msg):
         if len(msg.position) != len(spherical_scara.JOINT_NAMES):
             return  # not a spherical plant's state
-        if self.camera_sync > 0 and self.armed:
+        if self.camera_sync > 0 and self.core.armed:
             t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-            if self.t0 is None:
-                self.t0 = t
             if self._held is not None:   # a newer state: the plant moved on (realtime)
                 self._held = None
             if not self._tip_ready(t):
@@ -188,25 +201,19 @@ class SphericalBalanceExperiment:
     def _answer(self, msg):
         t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
         with self._lock:
-            self.t_last = t
-            if not self.armed:
-                return
-            if self.t0 is None:
-                self.t0 = t
-            if self.phase == 'balancing':
-                u = self.balancer.step(t, (msg.position[0], msg.position[1]))
-                x = self.balancer.x_hat
-                if max(abs(x[2]), abs(x[3])) > self.fall_angle or not np.all(np.isfinite(x)):
-                    self.phase = 'fallen'
-                    self.node.get_logger().warning(
-                        f'pendulum fell at t={t - self.t0:.2f} s (estimate '
-                        f'{x[2]:+.3f}, {x[3]:+.3f} rad)')
-            if self.phase != 'balancing':
-                u = np.zeros(2)
+            commanding = self.core.armed
+            before = self.core.phase
+            answer = self.core.answer(t, msg.position, msg.velocity)
+            t0 = self.core.t0
+        if not commanding:
+            return
+        if before != 'fallen' and self.core.phase == 'fallen':
+            self.node.get_logger().warning(
+                f'pendulum fell at t={t - t0:.2f} s ({self.core.machine.log[-1].reason})')
         cmd = self._cmd
         cmd.header.stamp = self.node.get_clock().now().to_msg()
         cmd.state_stamp = msg.header.stamp
-        cmd.effort = [float(u[0]), float(u[1])]  # the actuated joints (ACTUATED)
+        cmd.effort = list(answer.effort)  # the actuated joints (ACTUATED)
         self._cmd_pub.publish(cmd)
         self._n_states += 1
         if self._n_states % self.node.get_parameter('status_decimation').value == 0:
@@ -214,9 +221,7 @@ class SphericalBalanceExperiment:
 
     def balanced_time(self):
         """Plant time balanced so far [s] (0 before the start)."""
-        if self.t0 is None or self.t_last is None:
-            return 0.0
-        return self.t_last - self.t0
+        return self.core.balanced_time()
 
     def _publish_status(self, stamp):
         with self._lock:
