@@ -2,20 +2,24 @@
 """Seeded spherical pendulum balancing from camera frames on an imperfect rig, in lockstep.
 
 Every run is what a lockstep ROS run of ``config/spherical.yaml`` does, minus the transport,
-with the nodes' own classes: :class:`pendulum_sim.core.hardware.SimulatedPlant` (with the
-seed's :class:`Imperfections`) steps at the file's period; every camera period the tip of the
-*true* pendulum is rendered by the camera's :class:`FastRenderer` (the file's camera,
-noise included), found by the vision core's :func:`detect_marker`, mapped to the workspace by the
-affine calibration of eq. (4) and handed to the controller core's
-:class:`SphericalBalancer` (designed on the nominal model) once the camera latency has passed
-in plant time; the balancer answers every encoder reading with the torques applied over the
-next period. The calibration is fitted per run over the orchestrator's 5x5 grid as a rig would
-fit it: the arm is commanded to each point through the nominal kinematics, and the camera sees
-where the true arm and rod (the parameter mismatch) put the marker.
+on the loop the nodes share (:func:`pendulum_control.core.loop.run_closed_loop`):
+:class:`pendulum_sim.core.hardware.SimulatedPlant` (with the seed's :class:`Imperfections`) steps
+at the file's period and is answered by the controller node's core,
+:class:`pendulum_control.core.spherical_balance.SphericalController` (the LQ regulator and
+observer designed on the nominal model, the phases, the fall judged on the estimate). Its
+sensor is the camera chain (:class:`pendulum_bringup.core.spherical_camera.CameraTipSensor`):
+every camera period the tip of the *true* pendulum is rendered by the camera's
+:class:`FastRenderer` (the file's camera, noise included), found by the vision core's
+:func:`detect_marker`, mapped to the workspace by the affine calibration of eq. (4) and handed
+to the controller once the camera latency has passed in plant time. The calibration is fitted
+per run over the orchestrator's 5x5 grid as a rig would fit it: the arm is commanded to each
+point through the nominal kinematics, and the camera sees where the true arm and rod (the
+parameter mismatch) put the marker.
 
 The start is the file's initial position plus a seeded perturbation of both pendulum angles
-(N(0, 0.01 rad)). A run succeeds when the true pendulum stays within ``fall_angle`` of upright
-for ``balance_s`` of plant time.
+(N(0, 0.01 rad)). A run succeeds when the controller has not judged the pendulum fallen (its
+estimate beyond ``fall_angle``) within ``balance_s`` of plant time, as the orchestrator judges
+a ROS run; the deviations reported are the true ones.
 
     bash tools/in_env.sh python scripts/robustness_spherical.py --runs 100 --seed 1 --jobs 2 \
         --out out/robustness_spherical.json [--ablate]
@@ -25,13 +29,15 @@ delays by whole periods, and 1 ms would round to none.
 """
 
 import argparse
-import math
 import pathlib
 import sys
 import time
 
 import numpy as np
+from pendulum_bringup.core.spherical_camera import CameraTipSensor, calibrate_commanded_grid
 from pendulum_bringup.spherical_run import ORCHESTRATOR_DEFAULTS
+from pendulum_control.core.loop import run_closed_loop
+from pendulum_control.core.spherical_balance import SphericalController
 from pendulum_control.core.spherical_lqg import (
     SphericalBalancer,
     SphericalLqgConfig,
@@ -41,8 +47,7 @@ from pendulum_sim.core import spherical_scara as model
 from pendulum_sim.core.camera import FastRenderer, camera_from_params
 from pendulum_sim.core.hardware import SimulatedPlant
 from pendulum_sim.core.models import make_params
-from pendulum_vision.core.calibration import fit_affine
-from pendulum_vision.core.detection import DetectorConfig, detect_marker
+from pendulum_vision.core.detection import DetectorConfig
 import yaml
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
@@ -92,36 +97,54 @@ def load_setup(path):
     }
 
 
-def calibrate(setup, camera, renderer, detector, true_params):
-    """Eq. (4) fitted as the rig would fit it: the arm is *commanded* to the grid points (joint
-    angles from the nominal kinematics, pendulum upright) and the camera sees where the true
-    arm puts the marker; with exact kinematics these are the orchestrator's points
-    (:func:`pendulum_bringup.spherical_run.calibration_points`)."""
-    from pendulum_vision.core.calibration import grid_points
-    from scipy.optimize import least_squares
-    nominal = make_params(model, setup['camera_parameter_set'])
-    orch = setup['orchestrator']
-    half = float(orch['grid_half_width'])
-    tip0 = model.tip_position(model.THETA0, nominal)
-    xy = grid_points(int(orch['grid_n']), (-half, half, -half, half)) + tip0[:2]
+class TrueDeviations:
+    """The true-state figures of a run, from ``run_closed_loop``'s ``on_tick``.
 
-    def pose(q01):
-        return np.array([q01[0], q01[1], *model.THETA0[2:]])
-    uv, kept = [], []
-    for i, target in enumerate(xy):
-        q01 = least_squares(lambda q, goal: model.tip_position(pose(q), nominal)[:2] - goal,
-                            model.THETA0[:2], args=(target,), xtol=1e-12).x
-        seen = model.tip_position(pose(q01), true_params)
-        d = detect_marker(renderer.render(seen, setup['marker_radius']), detector)
-        if d.found:
-            uv.append((d.u, d.v))
-            kept.append(i)
-    uv = np.array(uv)
-    return fit_affine(uv[:, 0], uv[:, 1], xy[kept, 0], xy[kept, 1])
+    The controller judges a fall on its estimate, as the node does; these are the simulator's
+    truth at every reading: the largest deviation, the last time either deviation was beyond
+    :data:`SETTLED`, the deviations from ``settle_s`` on, and when the truth first went beyond
+    ``fall_angle`` (whether or not the estimate did).
+
+    Parameters
+    ----------
+    settle_s : float
+        Plant time from which deviations count as steady [s].
+    fall_angle : float
+        The controller's fall angle [rad].
+    last_tick : int
+        The tick of the last reading: the loop stops after answering it, before its effort is
+        applied (the run is ``last_tick`` periods long).
+    """
+
+    def __init__(self, settle_s: float, fall_angle: float, last_tick: int) -> None:
+        self.settle_s = settle_s
+        self.fall_angle = fall_angle
+        self.last_tick = last_tick
+        self.worst = 0.0
+        self.last_unsettled = 0.0
+        self.true_fall_s: float | None = None
+        self.settled: list[tuple[float, float]] = []
+
+    def __call__(self, tick: int, reading, answer, plant) -> bool:
+        dev = pendulum_deviation(plant.x[:4])
+        big = max(abs(dev[0]), abs(dev[1]))
+        self.worst = max(self.worst, big)
+        if big > SETTLED:
+            self.last_unsettled = reading.time
+        if self.true_fall_s is None and not big <= self.fall_angle:
+            self.true_fall_s = reading.time
+        if reading.time >= self.settle_s:
+            self.settled.append(dev)
+        return tick >= self.last_tick
 
 
 def run_balance(setup, fields, seed):
-    """One balance from the seed's start with the imperfections ``fields``; a dict."""
+    """One balance from the seed's start with the imperfections ``fields``; a dict.
+
+    The loop is :func:`run_closed_loop` with the controller node's core
+    (:class:`SphericalController`) and the camera chain as its sensor (:class:`CameraTipSensor`):
+    the run fails where the node would say ``fallen``, on the estimate.
+    """
     period = setup['period']
     rng = np.random.default_rng([seed, 7])  # the start and the camera's noise
     x0 = np.zeros(8)
@@ -134,52 +157,37 @@ def run_balance(setup, fields, seed):
     orch = setup['orchestrator']
     renderer = FastRenderer(camera, rng, camera.noise_sigma)
     detector = DetectorConfig()
-    cal = calibrate(setup, camera, renderer, detector, hw.params)
-    balancer = SphericalBalancer(make_params(model, setup['controller_parameter_set']), period,
-                                 1.0 / setup['camera_rate'],
-                                 SphericalLqgConfig.from_dict(setup['lqg']),
-                                 history_s=setup['history'])
-    frame_every = max(1, int(round(1.0 / (setup['camera_rate'] * period))))
-    latency_ticks = int(math.ceil(setup['camera_latency'] / period - 1e-9))
-    in_flight = []            # (tick due, stamp, xy) of frames not yet delivered
+    cal = calibrate_commanded_grid(renderer, detector,
+                                   make_params(model, setup['camera_parameter_set']), hw.params,
+                                   int(orch['grid_n']), float(orch['grid_half_width']),
+                                   setup['marker_radius'])
+    sensor = CameraTipSensor(renderer, detector, cal, setup['marker_radius'], period,
+                             setup['camera_rate'], setup['camera_latency'])
+    core = SphericalController(
+        SphericalBalancer(make_params(model, setup['controller_parameter_set']), period,
+                          1.0 / setup['camera_rate'], SphericalLqgConfig.from_dict(setup['lqg']),
+                          history_s=setup['history']),
+        fall_angle=setup['fall_angle'])
+    core.arm('autostart')
     ticks = int(round(float(orch['balance_s']) / period))
-    worst, last_unsettled, lost_frames, dev_settled = 0.0, 0.0, 0, []
+    truth = TrueDeviations(float(orch['settle_s']), setup['fall_angle'], ticks)
+    loop = run_closed_loop(hw, core, [sensor], max_ticks=ticks + 1, on_tick=truth)
     failure = ''
-    for k in range(ticks + 1):
-        r = hw.read()
-        dev = pendulum_deviation(hw.x[:4])
-        worst = max(worst, abs(dev[0]), abs(dev[1]))
-        if max(abs(dev[0]), abs(dev[1])) > SETTLED:
-            last_unsettled = r.time
-        if r.time >= float(orch['settle_s']):
-            dev_settled.append(dev)
-        if worst > setup['fall_angle'] or not np.all(np.isfinite(hw.x)):
-            failure = f'fell at {r.time:.2f} s'
-            break
-        if k == ticks:
-            break
-        if k % frame_every == 0:
-            tip = model.tip_position(hw.x[:4], hw.params)
-            d = detect_marker(renderer.render(tip, setup['marker_radius']), detector)
-            if d.found:
-                in_flight.append((k + latency_ticks, r.time, cal.to_workspace(d.u, d.v)))
-            else:
-                lost_frames += 1
-        while in_flight and in_flight[0][0] <= k:
-            _, stamp, tip_xy = in_flight.pop(0)
-            balancer.tip(stamp, tuple(float(c) for c in np.ravel(tip_xy)))
-        u = balancer.step(r.time, (r.position[0], r.position[1]))
-        hw.write(u)
-        hw.advance()
-    dev_settled = np.array(dev_settled).reshape(-1, 2)
+    if core.phase == 'fallen':
+        fall = core.machine.log[-1]
+        failure = f'fell at {fall.t:.2f} s ({fall.reason})'
+    elif loop.stop == 'diverged':
+        failure = f'diverged after {loop.t:.2f} s'
+    dev_settled = np.array(truth.settled).reshape(-1, 2)
     out = {
         'seed': seed, 'success': not failure, 'balanced_s': hw.t,
-        'max_deviation_rad': worst,
-        'settle_time_s': last_unsettled if not failure else None,
+        'max_deviation_rad': truth.worst,
+        'settle_time_s': truth.last_unsettled if not failure else None,
         'rms_deviation_after_settle_rad': (float(np.sqrt(np.mean(dev_settled ** 2)))
                                            if len(dev_settled) else None),
-        'calibration_rms_m': float(cal.rms), 'lost_frames': lost_frames,
-        'tip_measurements_applied': balancer.observer.tip_applied,
+        'true_fall_s': truth.true_fall_s,
+        'calibration_rms_m': float(cal.rms), 'lost_frames': sensor.lost_frames,
+        'tip_measurements_applied': core.balancer.observer.tip_applied,
         'dropped_commands': hw.dropped,
     }
     if failure:
@@ -224,7 +232,10 @@ def main(argv=None):
     started = time.time()
     report = {'script': 'scripts/robustness_spherical.py', 'params_file': str(args.params),
               'setup': setup, 'imperfections': dict(IMPERFECTIONS, actuation_delay=setup['period']),
-              'seeds': [seeds[0], seeds[-1]], 'settled_rad': SETTLED, 'machine': machine_info(),
+              'seeds': [seeds[0], seeds[-1]], 'settled_rad': SETTLED,
+              'loop': 'run_closed_loop, SphericalController, CameraTipSensor (fall judged on '
+                      'the estimate, as the node judges it)',
+              'machine': machine_info(),
               'cases': {}, 'runs': {}}
     for case in cases:
         run_case_into(report, case, _work, [(setup, case_fields(case), s) for s in seeds],

@@ -14,6 +14,7 @@
   <exec_depend>lifecycle_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
   <exec_depend>pendulum_msgs</exec_depend>
   <exec_depend>pendulum_sim</exec_depend>
   <exec_depend>pendulum_control</exec_depend>

@@ -1,0 +1,1 @@
+"""The orchestration's plain-Python parts (no rclpy): the measurement chains of its experiments."""
