@@ -138,7 +138,7 @@ class TrueDeviations:
         return tick >= self.last_tick
 
 
-def run_balance(setup, fields, seed):
+def run_balance(setup: dict, fields: tuple[str, ...], seed: int) -> dict:
     """One balance from the seed's start with the imperfections ``fields``; a dict.
 
     The loop is :func:`run_closed_loop` with the controller node's core

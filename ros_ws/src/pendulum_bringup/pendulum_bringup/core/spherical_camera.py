@@ -10,8 +10,9 @@ the controller's :meth:`~pendulum_control.core.spherical_balance.SphericalContro
 applies it. :func:`calibrate_commanded_grid` fits the calibration as the rig fits it.
 
 It lives here because it needs the simulator's camera (``pendulum_sim``) and the vision core
-(``pendulum_vision``): the controller package depends on neither's images, and the vision
-package does not depend on the simulator; the orchestration package depends on all three.
+(``pendulum_vision``): the controller package does not depend on the vision package (a
+controller for a real rig reads ``/vision/tip``), nor the vision package on the simulator; the
+orchestration package depends on all three.
 """
 
 import math
