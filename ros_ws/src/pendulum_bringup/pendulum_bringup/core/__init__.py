@@ -1,1 +1,2 @@
-"""Plain-Python helpers of the experiment orchestrator (no rclpy): testable on their own."""
+"""Plain-Python parts of the experiment orchestrator (no rclpy): the session's helpers and the
+measurement chains of its experiments, testable on their own."""
