@@ -11,9 +11,8 @@ import sys
 import threading
 import time
 
+from pendulum_common.node_main import run_node
 from rcl_interfaces.msg import ParameterDescriptor
-import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -253,36 +252,24 @@ class PlayerNode(Node):
             clock=get('clock').value, clock_frequency=get('clock_frequency').value)
 
 
-def main(args=None):
-    """Entry point of the ``player`` executable."""
-    rclpy.init(args=args)
-    node = None
-    executor = SingleThreadedExecutor()
-    code = 0
-    try:
-        node = PlayerNode()
-        executor.add_node(node)
-        started = time.monotonic()
-        spin_until_shutdown(executor, lambda: time.monotonic() - started >= node.start_delay_s)
-        node.player.start()
-        spin_until_shutdown(executor, lambda: node.player.done)
-        if node.player.error is not None:
-            raise node.player.error
-        print(f'player: published {node.player.published} messages', flush=True)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except BagError as exc:
-        print(f'player: error: {exc}', file=sys.stderr)
-        code = 1
-    finally:
-        if node is not None:
-            node.player.close()
-            node.destroy_node()
-        executor.shutdown()
-        if rclpy.ok():
-            rclpy.shutdown()
+def _play(executor, node: PlayerNode) -> None:
+    started = time.monotonic()
+    spin_until_shutdown(executor, lambda: time.monotonic() - started >= node.start_delay_s)
+    node.player.start()
+    spin_until_shutdown(executor, lambda: node.player.done)
+    if node.player.error is not None:
+        raise node.player.error
+    print(f'player: published {node.player.published} messages', flush=True)
+
+
+def _close(node: PlayerNode, code: int) -> int:
+    node.player.close()
     return code
 
+
+def main(args=None):
+    """Entry point of the ``player`` executable."""
+    return run_node('player', PlayerNode, args, spin=_play, close=_close, failures=(BagError,))
 
 if __name__ == '__main__':
     sys.exit(main())

@@ -23,10 +23,9 @@ import json
 import re
 import sys
 
+from pendulum_common.node_main import run_node
 from rcl_interfaces.msg import ParameterDescriptor
-import rclpy
 from rclpy.event_handler import SubscriptionEventCallbacks
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from std_msgs.msg import String
 
@@ -343,38 +342,25 @@ class RecorderNode(Node):
         self.get_logger().info(f'recording to {self.recorder.writer.paths[0]}')
 
 
-def main(args=None):
-    """Entry point of the ``recorder`` executable."""
-    rclpy.init(args=args)
-    node = None
-    executor = SingleThreadedExecutor()
-    code = 0
-    try:
-        node = RecorderNode()
-        executor.add_node(node)
-        spin_until_shutdown(executor)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass  # SIGINT / SIGTERM: fall through to the clean close below
-    except (ValueError, OSError, BagError) as exc:
-        print(f'recorder: error: {exc}', file=sys.stderr)
-        code = 1
-    finally:
-        if node is not None:
-            counts = node.recorder.close()
-            print(f'recorder: received {counts["received"]}, written {counts["written"]}, '
-                  f'rejected {counts["rejected"]}, lost {counts["lost_total"]} -> '
-                  f'{", ".join(counts["files"])}', flush=True)
-            if counts['lost_total']:
-                lost = ', '.join(f'{t} {n}' for t, n in counts['lost'].items() if n)
-                print(f'recorder: warning: the recording is incomplete: lost {lost}',
-                      file=sys.stderr, flush=True)
-                code = code or Recorder.LOST_EXIT_CODE
-            node.destroy_node()
-        executor.shutdown()
-        if rclpy.ok():
-            rclpy.shutdown()
+def _close(node: RecorderNode, code: int) -> int:
+    counts = node.recorder.close()
+    print(f'recorder: received {counts["received"]}, written {counts["written"]}, '
+          f'rejected {counts["rejected"]}, lost {counts["lost_total"]} -> '
+          f'{", ".join(counts["files"])}', flush=True)
+    if counts['lost_total']:
+        lost = ', '.join(f'{t} {n}' for t, n in counts['lost'].items() if n)
+        print(f'recorder: warning: the recording is incomplete: lost {lost}',
+              file=sys.stderr, flush=True)
+        code = code or Recorder.LOST_EXIT_CODE
     return code
 
+
+def main(args=None):
+    """Entry point of the ``recorder`` executable."""
+    # A bad topic list or output path is as much a failure of the recording as a full disk.
+    return run_node('recorder', RecorderNode, args,
+                    spin=lambda executor, node: spin_until_shutdown(executor),
+                    close=_close, failures=(ValueError, OSError, BagError))
 
 if __name__ == '__main__':
     sys.exit(main())

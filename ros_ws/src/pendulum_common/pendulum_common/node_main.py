@@ -2,14 +2,17 @@
 
 Out-of-range or mistyped parameters, unknown names and unreadable parameter
 files end the process with exit status 2 and ``<exe>: error: <reason>`` on
-stderr; SIGINT and SIGTERM end it cleanly with status 0.
+stderr; a failure of the node's own work (a recording that cannot be written) with status 1;
+SIGINT and SIGTERM end it cleanly with status 0.
 """
 
+from collections.abc import Callable
 import sys
 
 import rclpy
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
 
 try:  # the pybind11 error type of rcl (a malformed --params-file)
     from rclpy._rclpy_pybind11 import RCLError
@@ -22,7 +25,11 @@ def _one_line(exc):
     return text[0] if text else type(exc).__name__
 
 
-def run_node(program, make_node, args=None, start=None):
+def run_node(program: str, make_node: Callable[[], Node], args: list[str] | None = None,
+             start: Callable[[Node], None] | None = None,
+             spin: Callable[[Executor, Node], None] | None = None,
+             close: Callable[[Node, int], int] | None = None,
+             failures: tuple[type[BaseException], ...] = ()) -> int:
     """Initialise rclpy, build the node, optionally ``start(node)``, spin until shutdown.
 
     Parameters
@@ -36,6 +43,19 @@ def run_node(program, make_node, args=None, start=None):
     start : callable, optional
         Called with the node before spinning (e.g. lifecycle autostart); it may
         raise ``ValueError`` to refuse to start.
+    spin : callable, optional
+        ``spin(executor, node)`` instead of spinning until shutdown (a node whose work
+        ends by itself, such as a player at the end of its recording).
+    close : callable, optional
+        ``close(node, code) -> code`` before the node is destroyed, on every way out (a
+        recorder closes its file and reports what it wrote).
+    failures : tuple of exception types
+        Run-time failures of the node's own work: one line on stderr, exit status 1.
+
+    Returns
+    -------
+    int
+        0, 1 (a failure), 2 (bad start-up input) or what ``close`` returns.
     """
     try:
         rclpy.init(args=args)
@@ -49,19 +69,22 @@ def run_node(program, make_node, args=None, start=None):
     # finaliser prints a traceback.
     executor = SingleThreadedExecutor()
     try:
-        # The executor first: one built after a signal has shut the context down fails half
-        # way and its __del__ prints a traceback; before the node exists, no one signals yet.
-        executor = SingleThreadedExecutor()
         node = make_node()
         if start is not None:
             start(node)
         executor.add_node(node)
-        executor.spin()
+        if spin is None:
+            executor.spin()
+        else:
+            spin(executor, node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except failures as exc:
+        print(f'{program}: error: {_one_line(exc)}', file=sys.stderr)
+        code = 1
     except (ValueError, ParameterException) as exc:
         print(f'{program}: error: {_one_line(exc)}', file=sys.stderr)
         code = 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
     except RCLError as exc:
         # SIGINT shuts the context down from the signal handler; an executor building its
         # wait set at that instant fails with "context is not valid": a clean stop, not a crash.
@@ -70,7 +93,10 @@ def run_node(program, make_node, args=None, start=None):
             code = 1
     finally:
         if node is not None:
+            if close is not None:
+                code = close(node, code)
             node.destroy_node()
+        executor.shutdown()
         if rclpy.ok():
             rclpy.shutdown()
     return code

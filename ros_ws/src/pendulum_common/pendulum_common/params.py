@@ -151,3 +151,54 @@ def validate_change(specs, params, configured, runtime_names, apply=None):
             if p.name in runtime_names:
                 apply(p.name, p.value)
     return SetParametersResult(successful=True)
+
+
+class ConfigParameters:
+    """A config dataclass of a node, declared as ``<prefix><field>`` parameters.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        The node whose parameters hold the config.
+    cls : type
+        The dataclass (a :class:`pendulum_common.core.spec.Specified`).
+    prefix : str
+        Name prefix of its parameters (``'golf.'``).
+    """
+
+    def __init__(self, node, cls, prefix: str) -> None:
+        self.node = node
+        self.cls = cls
+        self.prefix = prefix
+        self.specs = specs_from_dataclass(cls, prefix=prefix)
+
+    def read(self, changes: dict | None = None):
+        """The config of the node's current values, with ``changes`` (field: value) applied.
+
+        Raises
+        ------
+        ValueError
+            A value the dataclass refuses (the message names the field and its range).
+        """
+        n = len(self.prefix)
+        values = {s.name[n:]: self.node.get_parameter(s.name).value for s in self.specs}
+        values.update(changes or {})
+        return self.cls.from_dict(values)
+
+    def change(self, params, busy: str = ''):
+        """Answer the part of a ``set_parameters`` request that concerns this config.
+
+        Returns ``(config, result)``: the new config (None if nothing of it changes or the
+        change is refused) and the answer. ``busy``: why it cannot change now ('' if it can).
+        """
+        n = len(self.prefix)
+        changes = {p.name[n:]: p.value for p in params if p.name.startswith(self.prefix)}
+        if not changes:
+            return None, SetParametersResult(successful=True)
+        try:
+            config = self.read(changes)
+        except ValueError as exc:
+            return None, SetParametersResult(successful=False, reason=str(exc))
+        if busy:
+            return None, SetParametersResult(successful=False, reason=busy)
+        return config, SetParametersResult(successful=True)

@@ -19,9 +19,9 @@ import threading
 
 import numpy as np
 from pendulum_common.params import (
+    ConfigParameters,
     ParameterSpec,
     declare_all,
-    specs_from_dataclass,
     validate_change,
 )
 from pendulum_common.qos import COMMAND_PUBLISHER_QOS, STATE_QOS, STATUS_PUBLISHER_QOS
@@ -45,8 +45,6 @@ PARAMETERS = [
     ParameterSpec('autostart_path', '', "Start this chain at once ('' = wait for a goal)",
                   read_only=True),
 ]
-# The machine's tunables, with the units and ranges DoubleConfig enforces; read on arming.
-DOUBLE_PARAMETERS = specs_from_dataclass(DoubleConfig, prefix='double.')
 
 
 class DoubleTransferExperiment:
@@ -56,9 +54,11 @@ class DoubleTransferExperiment:
 
     def __init__(self, node):
         self.node = node
-        declare_all(node, PARAMETERS + DOUBLE_PARAMETERS)
+        # double.*: the tunables, with the units and ranges the config enforces.
+        self._config = ConfigParameters(node, DoubleConfig, 'double.')
+        declare_all(node, PARAMETERS + self._config.specs)
         self.model = make_params(double_furuta, node.get_parameter('parameter_set').value)
-        self.config = self._read_config()
+        self.config = self._config.read()
         node.add_on_set_parameters_callback(self._on_set_parameters)
         self._lock = threading.Lock()
         # The per-tick logic (shared with the offline loop); a transfer started while unarmed
@@ -98,29 +98,14 @@ class DoubleTransferExperiment:
         return self.core.t_start
 
     # -- parameters ------------------------------------------------------------------------
-    def _read_config(self, changes=None):
-        values = {s.name[len('double.'):]: self.node.get_parameter(s.name).value
-                  for s in DOUBLE_PARAMETERS}
-        values.update(changes or {})
-        return DoubleConfig.from_dict(values)
-
     def _on_set_parameters(self, params):
         result = validate_change(PARAMETERS, params, configured=True,
                                  runtime_names={'hold_time'})
         if not result.successful:
             return result
-        changes = {p.name[7:]: p.value for p in params if p.name.startswith('double.')}
-        if changes:
-            try:
-                config = self._read_config(changes)
-            except ValueError as exc:
-                result.successful = False
-                result.reason = str(exc)
-                return result
-            if self.armed:
-                result.successful = False
-                result.reason = 'double.* parameters cannot change while armed'
-                return result
+        config, result = self._config.change(
+            params, busy='double.* parameters cannot change while armed' if self.armed else '')
+        if config is not None:
             self.config = config
         return result
 

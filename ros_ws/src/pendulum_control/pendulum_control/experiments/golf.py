@@ -14,9 +14,9 @@ import math
 import threading
 
 from pendulum_common.params import (
+    ConfigParameters,
     ParameterSpec,
     declare_all,
-    specs_from_dataclass,
     validate_change,
 )
 from pendulum_common.qos import COMMAND_PUBLISHER_QOS, LATCHED_QOS, STATE_QOS, STATUS_PUBLISHER_QOS
@@ -39,8 +39,6 @@ PARAMETERS = [
     ParameterSpec('result_after_impact', 2.0, 'Report the swing result this long after the '
                   'impact if follow-through has not finished [s]', range=(0.0, 60.0)),
 ]
-# The swing's tunables, with the units and ranges GolfConfig enforces; read on arming.
-GOLF_PARAMETERS = specs_from_dataclass(GolfConfig, prefix='golf.')
 
 
 class GolfExperiment:
@@ -55,9 +53,11 @@ class GolfExperiment:
 
     def __init__(self, node):
         self.node = node
-        declare_all(node, PARAMETERS + GOLF_PARAMETERS)
+        # golf.*: the tunables, with the units and ranges the config enforces.
+        self._config = ConfigParameters(node, GolfConfig, 'golf.')
+        declare_all(node, PARAMETERS + self._config.specs)
         self.model = make_params(furuta, self.node.get_parameter('parameter_set').value)
-        self.config = self._read_config()  # raises ValueError with the field and its range
+        self.config = self._config.read()  # raises ValueError with the field and its range
         self.node.add_on_set_parameters_callback(self._on_set_parameters)
 
         self._lock = threading.Lock()
@@ -88,29 +88,14 @@ class GolfExperiment:
             self._arm(self.config)
 
     # -- parameters ----------------------------------------------------------
-    def _read_config(self, changes=None):
-        values = {s.name[len('golf.'):]: self.node.get_parameter(s.name).value
-                  for s in GOLF_PARAMETERS}
-        values.update(changes or {})
-        return GolfConfig.from_dict(values)
-
     def _on_set_parameters(self, params):
         result = validate_change(PARAMETERS, params, configured=True,
                                  runtime_names={'result_after_impact'})
         if not result.successful:
             return result
-        golf = {p.name[5:]: p.value for p in params if p.name.startswith('golf.')}
-        if golf:
-            try:
-                config = self._read_config(golf)
-            except ValueError as exc:
-                result.successful = False
-                result.reason = str(exc)
-                return result
-            if self.armed:
-                result.successful = False
-                result.reason = 'golf.* parameters cannot change during a swing'
-                return result
+        config, result = self._config.change(
+            params, busy='golf.* parameters cannot change during a swing' if self.armed else '')
+        if config is not None:
             self.config = config
         return result
 
