@@ -19,9 +19,10 @@ UD -> DD    (down)  link-1 energy drained, arm damped [release, stabilize_DD]
 ==========  ======  ===========================================================================
 
 A leg ends when the machine has *held* its target for ``dwell`` seconds (the final target is held
-until the machine is stopped; ``hold_time`` reports how long). The paper's two-step rule
-(Sec. III 2.4) is :meth:`DoubleTransfer._link2_law`: the energy term only acts while
-``(theta1, theta1')`` are near Up-Down; the robust link-1 law acts always.
+until the machine is stopped; ``hold_time`` reports how long). The phases' laws are
+:class:`pendulum_control.core.double_laws.DoubleLaws`; the paper's two-step rule (Sec. III
+2.4) is its ``link2``: the energy term only acts while ``(theta1, theta1')`` are near Up-Down;
+the robust link-1 law acts always.
 
 The phases and every move between them are declared (:data:`TRANSITIONS`) and kept by a
 :class:`~pendulum_control.core.phases.PhaseMachine`, which logs each move with its time and
@@ -42,6 +43,7 @@ from pendulum_common.core.spec import (
 from pendulum_sim.core import double_furuta as df
 
 from pendulum_control.core import double_control as dc
+from pendulum_control.core.double_laws import DoubleLaws
 from pendulum_control.core.phases import PhaseMachine, Transition
 
 TARGETS = ('DD', 'UD', 'UU', 'DU', 'LC')
@@ -235,14 +237,6 @@ def _transition_table() -> dict[str, set[str]]:
 
 TRANSITIONS = _transition_table()
 
-# The Down-Down hold: a slow PD brings the arm to the nearest multiple of 2 pi (its error
-# clipped, so a far arm returns slowly and does not swing the links up again) while a share of
-# the acceleration limit brakes what is left of link 1's swing.
-DD_ARM_KP = 2.0        # [1/s^2]
-DD_ARM_CLIP = 1.0      # [rad]
-DD_ARM_KD = 3.0        # [1/s]
-DD_BRAKE_SHARE = 0.3   # of v_max
-
 
 class DoubleTransfer:
     """The transfer machine: ``start(t, x, path)``, then ``step(t, x) -> torque`` each period.
@@ -270,10 +264,7 @@ class DoubleTransfer:
     def __init__(self, p, config: DoubleConfig | None = None) -> None:
         self.p = p
         self.config = config or DoubleConfig()
-        c = self.config
-        self.lqr_ud = dc.lqr_at('UD', p)
-        self.lqr_uu = dc.lqr_at('UU', p)
-        self.robust = dc.robust_link1_design(p, gamma=c.gamma, r=c.r_robust)
+        self.laws = DoubleLaws(p, self.config)
         self.machine = PhaseMachine('double', TRANSITIONS, 'idle', final=())
         self.equilibrium = ''
         self._refused = ''
@@ -284,14 +275,11 @@ class DoubleTransfer:
         self.t_reached: float | None = None  # when the current leg's target was first held
         self.t_hold: float | None = None     # start of the current uninterrupted hold
         self.hold_time = 0.0
-        self.arm_ref = 0.0
         self.effort = 0.0
         self.v = 0.0
-        self._near = False
         self._recovering = False
         self._t_ud: float | None = None
         self.recoveries = 0
-        self.theta1_ref = 0.0
         self._turns = 0.0
         self._last_th2: float | None = None
 
@@ -299,6 +287,11 @@ class DoubleTransfer:
     def phase(self) -> str:
         """``idle``, a law's phase (module docstring) or ``aborted`` (read-only)."""
         return self.machine.phase
+
+    @property
+    def theta1_ref(self) -> float:
+        """Link-1 reference tilt of the two-step rule at the last step [rad]."""
+        return self.laws.theta1_ref
 
     @property
     def log(self) -> list[Transition]:
@@ -378,68 +371,11 @@ class DoubleTransfer:
 
     def _enter(self, t: float, phase: str, x, reason: str) -> None:
         self.machine.enter(t, phase, reason)
-        if x is not None and phase.startswith('stabilize'):
-            # Hold the arm where it is, at its nearest multiple of 2 pi.
-            self.arm_ref = 2.0 * math.pi * round(x[0] / (2.0 * math.pi))
-        self._near = False
+        self.laws.entered(phase, x)
 
     # -- the laws ------------------------------------------------------------------------
     def _alpha(self) -> float:
         return self.config.alpha_lc if self.leg_target == 'LC' else self.config.alpha_uu
-
-    def _link2_law(self, x, alpha: float, drain: bool = False) -> float:
-        """Two-step rule: near Up-Down the link-2 energy law, far from it the robust law.
-
-        Both act through the robust link-1 law: near Up-Down its reference tilt of link 1 is
-        the energy law ``theta1_ref = sat(k_tilt (U2d - U2) (-cos theta2) theta2', tilt_max)``
-        (tilting link 1 accelerates joint 2 sideways, ``L1 g k1 / m11 theta1``, and
-        ``dU2/dt = -m2 l2 cos(theta2) theta2' a_joint2``), far from it the reference is upright.
-        """
-        c, p = self.config, self.p
-        d = abs(dc.wrap(x[1])) + c.near_ud_rate * abs(x[4])
-        if self._near:
-            self._near = d < c.near_ud_hysteresis * c.near_ud
-        else:
-            self._near = d < c.near_ud
-        ref = 0.0
-        if self._near:
-            u2d = 0.0 if drain else 2.0 * p.m2 * p.g * p.l2 + alpha
-            e = dc.link2_energy(x, p) - u2d
-            if (not drain and abs(x[5]) < c.kick_rate
-                    and abs(dc.wrap(x[2] - math.pi)) < c.kick_angle):
-                ref = c.tilt_max  # the law vanishes at theta2' = 0: start link 2 swinging
-            else:
-                # Phase lead: the tilt follows its reference with a lag, so use the rate of
-                # link 2 predicted ``lead`` seconds ahead (pendulum about a fixed pivot).
-                w0sq = p.m2 * p.g * p.l2 / (p.J2 + p.m2 * p.l2**2)
-                th2 = x[2] + c.lead * x[5]
-                w2 = x[5] + c.lead * w0sq * math.sin(x[2])
-                ref = dc.sat(c.k_tilt * e * math.cos(th2) * w2, c.tilt_max)
-        self.theta1_ref = ref
-        return self.robust(x, theta0_ref=self.arm_ref, theta1_ref=ref)
-
-    def _control(self, t: float, x) -> float:
-        """The phase's law: the arm acceleration [rad/s^2], saturated at ``v_max``."""
-        c, p, ph = self.config, self.p, self.phase
-        if ph == 'swing_up':
-            v = dc.link1_energy_law(x, p, c.k_e1, c.v_swing, kick=c.kick) - c.k_arm * x[3]
-        elif ph == 'stabilize_UD':
-            v = self.lqr_ud(x, self.arm_ref)
-        elif ph == 'stabilize_UU':
-            v = self.lqr_uu(x, self.arm_ref)
-        elif ph in ('pump_link2', 'limit_cycle'):
-            v = self._link2_law(x, self._alpha())
-        elif ph == 'drain_link2':
-            v = self._link2_law(x, 0.0, drain=True)
-        elif ph == 'release':
-            v = dc.link1_energy_law(x, p, c.k_e1, c.v_max, e_target=0.0) - c.k_arm * x[3]
-        elif ph == 'stabilize_DD':
-            e1 = dc.link1_energy(x, p)
-            v = (-DD_ARM_KP * dc.sat(x[0] - self.arm_ref, DD_ARM_CLIP) - DD_ARM_KD * x[3]
-                 + dc.sat(c.k_e1 * e1 * math.cos(x[1]) * x[4], DD_BRAKE_SHARE * c.v_max))
-        else:
-            return 0.0
-        return dc.sat(v, c.v_max)
 
     # -- guards ----------------------------------------------------------------------------
     def _at(self, name: str, x) -> bool:
@@ -464,10 +400,10 @@ class DoubleTransfer:
             self._enter(t, 'stabilize_UD', x, 'link 1 captured at Up-Down')
         elif ph == 'pump_link2':
             if self.leg_target == 'UU':
-                e = self.lqr_uu.error(x, self.arm_ref)
+                e = self.laws.lqr_uu.error(x, self.laws.arm_ref)
                 e[0] = 0.0
                 if (abs(dc.wrap(x[2])) < c.capture_uu and abs(th1) < c.capture_uu_th1
-                        and float(e @ self.lqr_uu.P @ e) < c.capture_uu_v):
+                        and float(e @ self.laws.lqr_uu.P @ e) < c.capture_uu_v):
                     self._enter(t, 'stabilize_UU', x, 'link 2 captured at Up-Up')
             elif self.leg_target == 'LC' and dc.link2_energy(x, self.p) > (
                     2.0 * self.p.m2 * self.p.g * self.p.l2 + c.lc_entry * self._alpha()):
@@ -561,7 +497,7 @@ class DoubleTransfer:
         if self.phase == 'aborted':
             self.effort = 0.0
             return 0.0
-        self.v = self._control(t, x)
+        self.v = self.laws.acceleration(self.phase, x, self._alpha())
         self.effort = dc.pfl_torque(x, self.v, self.p)
         self._update_progress(t, x)
         return self.effort
