@@ -1,6 +1,7 @@
 """The /vision/calibrate service: fit, persist, latch, and refuse bad input keeping the old fit."""
 
 import math
+import time
 
 import numpy as np
 from pendulum_sim.core.camera import PinholeCamera
@@ -54,9 +55,8 @@ def test_calibrate_service(tmp_path, private_ros_domain):
         assert path.exists()
         # The fitted map: the camera looks straight down, so eq. (4) is exact up to the noise.
         assert node.store.active.to_workspace(*uv[12]) == pytest.approx(xy[12], abs=2e-4)
-        for _ in range(50):
-            if cals:
-                break
+        deadline = time.monotonic() + 30.0  # the latched calibration waits for discovery
+        while not cals and time.monotonic() < deadline:
             ex.spin_once(timeout_sec=0.05)
         assert cals and 'affine' in cals[-1].data
         good = node.store.active

@@ -42,9 +42,12 @@ def test_image_to_tip(tmp_path, private_ros_domain):
         img = cam.render((0.05, -0.03, 0.0), np.random.default_rng(0))
         msg = Image(height=480, width=640, encoding='mono8', step=640, data=img.tobytes())
         msg.header.stamp.sec, msg.header.stamp.nanosec = 12, 345
-        deadline = time.monotonic() + 5.0
-        while not tips and time.monotonic() < deadline:
-            pub.publish(msg)
+        # The latched calibration reaches the peer once discovery has matched the two; wait for
+        # it as for the tip, not for the tip alone.
+        deadline = time.monotonic() + 30.0
+        while not (tips and cals) and time.monotonic() < deadline:
+            if not tips:
+                pub.publish(msg)
             ex.spin_once(timeout_sec=0.05)
         assert tips, 'no tip published'
         t = tips[0]
