@@ -294,3 +294,34 @@ def test_a_command_flood_applies_only_the_newest_each_tick(ros_env):
                        'the newest command, saturated')
     assert plant.counts['applied'] <= plant.ticks  # at most one command per tick
     assert plant.counts['received'] <= 2000
+
+
+@pytest.mark.parametrize('clock_mode', ['lockstep', 'realtime'])
+def test_the_lifecycle_services_drive_every_transition(ros_env, clock_mode):
+    """An orchestrator configures and activates the plant over ``change_state`` (autostart off),
+    as the spherical experiment does: every transition is answered, the loop publishes."""
+    from lifecycle_msgs.msg import Transition
+    from lifecycle_msgs.srv import ChangeState, GetState
+    plant = PlantNode(context=ros_env.context, parameter_overrides=[
+        Parameter('autostart', value=False), Parameter('clock_mode', value=clock_mode),
+        Parameter('period', value=0.005)])
+    ros_env.add(plant)
+    driver = Driver(ros_env, lambda msg: [0.0])
+    change = driver.node.create_client(ChangeState, 'plant/change_state')
+    get = driver.node.create_client(GetState, 'plant/get_state')
+
+    def call(client, request):
+        future = client.call_async(request)
+        ros_env.spin_until(future.done, 30.0, f'answer of {client.srv_name}')
+        return future.result()
+
+    ros_env.spin_until(change.service_is_ready, 30.0, 'the lifecycle service')
+    for tid, label in [(Transition.TRANSITION_CONFIGURE, 'inactive'),
+                       (Transition.TRANSITION_ACTIVATE, 'active')]:
+        assert call(change, ChangeState.Request(transition=Transition(id=tid))).success
+        assert call(get, GetState.Request()).current_state.label == label
+    ros_env.spin_until(lambda: len(driver.states) >= 5, 60.0, 'states of the active plant')
+    for tid, label in [(Transition.TRANSITION_DEACTIVATE, 'inactive'),
+                       (Transition.TRANSITION_CLEANUP, 'unconfigured')]:
+        assert call(change, ChangeState.Request(transition=Transition(id=tid))).success
+        assert call(get, GetState.Request()).current_state.label == label

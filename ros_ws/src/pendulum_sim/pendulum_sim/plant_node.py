@@ -276,7 +276,7 @@ class PlantNode(LifecycleNode):
         self._status_pub = self.create_publisher(PlantStatus, '~/status', STATUS_PUBLISHER_QOS)
         self.command_subscription = self.create_subscription(
             JointCommand, 'joint_commands', self.on_command, COMMAND_QOS)
-        self._services = [self.create_service(Reset, '~/reset', self._on_reset),
+        self._own_services = [self.create_service(Reset, '~/reset', self._on_reset),
                           self.create_service(Trigger, '~/estop', self._on_estop)]
         self._status_timer = self.create_timer(1.0 / self._param('status_rate'),
                                                self._publish_status)
@@ -298,7 +298,7 @@ class PlantNode(LifecycleNode):
     def on_cleanup(self, state):
         self._stop_loop()
         self.destroy_subscription(self.command_subscription)
-        for srv in self._services:
+        for srv in self._own_services:
             self.destroy_service(srv)
         self.destroy_timer(self._status_timer)
         self.destroy_lifecycle_publisher(self.joint_pub)
