@@ -54,6 +54,8 @@ from pendulum_common.core.spec import (
     positive,
 )
 
+from pendulum_sim.core.lagrange import accelerations, christoffel_bias
+
 NAME = 'double_furuta'
 JOINT_NAMES = ('arm_joint', 'link1_joint', 'link2_joint')
 ACTUATED = (0,)
@@ -200,13 +202,6 @@ def _mass_matrix_and_partials(q, p):
     return M, dM
 
 
-def _christoffel_bias(M, dM, dq):
-    """Coriolis/centrifugal torques ``sum_jk (dM_ij/dq_k - 1/2 dM_jk/dq_i) dq_j dq_k``."""
-    dM_dq = dM @ dq  # [k, i] = sum_j dM_ij/dq_k dq_j
-    # dM/dt dq  minus  1/2 dq^T (dM/dq_i) dq (dM_ij/dq_k is symmetric in i, j).
-    return dq @ dM_dq - 0.5 * dM_dq @ dq
-
-
 def mass_matrix(q, p):
     """Joint-space inertia ``M(q)`` (3x3, symmetric positive definite) [kg m^2].
 
@@ -226,7 +221,7 @@ def mass_matrix(q, p):
 def coriolis(q, dq, p):
     """Coriolis and centrifugal torques ``c(q, dq)`` (no friction) [N m]."""
     M, dM = _mass_matrix_and_partials(q, p)
-    return _christoffel_bias(M, dM, np.asarray(dq, dtype=float))
+    return christoffel_bias(dM, np.asarray(dq, dtype=float))
 
 
 def friction(dq, p):
@@ -271,8 +266,7 @@ def dynamics(t, x, u, p):
     q, dq = x[:3], x[3:]
     M, dM = _mass_matrix_and_partials(q, p)
     tau = np.array([float(np.ravel(u)[0]), 0.0, 0.0])
-    rhs = tau - _christoffel_bias(M, dM, dq) - friction(dq, p) - gravity(q, p)
-    return np.concatenate((dq, np.linalg.solve(M, rhs)))
+    return np.concatenate((dq, accelerations(M, dM, dq, tau, friction(dq, p), gravity(q, p))))
 
 
 def potential_energy(q, p):

@@ -55,6 +55,8 @@ from pendulum_common.core.spec import (
     positive,
 )
 
+from pendulum_sim.core.lagrange import accelerations, christoffel_bias
+
 NAME = 'spherical_scara'
 JOINT_NAMES = ('scara_shoulder_joint', 'scara_elbow_joint', 'pendulum_x_joint',
                'pendulum_y_joint')
@@ -291,13 +293,6 @@ def _mass_matrix_and_partials(q, p):
     return S[0], S[1:]
 
 
-def _christoffel_bias(M, dM, dq):
-    """Coriolis/centrifugal torques ``sum_jk (dM_ij/dq_k - 1/2 dM_jk/dq_i) dq_j dq_k``."""
-    dM_dq = dM @ dq  # [k, i] = sum_j dM_ij/dq_k dq_j
-    # dM/dt dq  minus  1/2 dq^T (dM/dq_i) dq (dM_ij/dq_k is symmetric in i, j).
-    return dq @ dM_dq - 0.5 * dM_dq @ dq
-
-
 def mass_matrix(q, p):
     """Joint-space inertia ``M(theta)`` (4x4, symmetric positive definite) [kg m^2].
 
@@ -317,7 +312,7 @@ def mass_matrix(q, p):
 def coriolis(q, dq, p):
     """Coriolis and centrifugal torques ``C(theta, theta')`` of eq. (1) [N m]."""
     M, dM = _mass_matrix_and_partials(q, p)
-    return _christoffel_bias(M, dM, np.asarray(dq, dtype=float))
+    return christoffel_bias(dM, np.asarray(dq, dtype=float))
 
 
 def friction(dq, p):
@@ -369,8 +364,7 @@ def dynamics(t, x, u, p):
     u = np.ravel(u)
     M, dM = _mass_matrix_and_partials(q, p)
     tau = np.array([float(u[0]), float(u[1]), 0.0, 0.0])
-    rhs = tau - _christoffel_bias(M, dM, dq) - friction(dq, p) - gravity(q, p)
-    return np.concatenate((dq, np.linalg.solve(M, rhs)))
+    return np.concatenate((dq, accelerations(M, dM, dq, tau, friction(dq, p), gravity(q, p))))
 
 
 def potential_energy(q, p):
