@@ -8,8 +8,12 @@ writes the specs of a model or controller dataclass from its field metadata
 (:mod:`pendulum_common.core.spec`), so each of those parameters is declared once.
 """
 
+from __future__ import annotations
+
+from collections.abc import Callable, Container, Iterable
 from dataclasses import dataclass, field
 import math
+from typing import TYPE_CHECKING, Any
 
 from rcl_interfaces.msg import (
     FloatingPointRange,
@@ -19,6 +23,10 @@ from rcl_interfaces.msg import (
 )
 
 from pendulum_common.core import spec as field_specs
+
+if TYPE_CHECKING:
+    from rclpy.node import Node
+    from rclpy.parameter import Parameter
 
 
 @dataclass(frozen=True)
@@ -41,7 +49,7 @@ class ParameterSpec:
     extra: dict = field(default_factory=dict)
     constraints: str = ''
 
-    def descriptor(self):
+    def descriptor(self) -> ParameterDescriptor:
         """The ``ParameterDescriptor`` ROS enforces and ``ros2 param describe`` shows."""
         desc = ParameterDescriptor(description=self.description, read_only=self.read_only)
         if self.choices:
@@ -60,7 +68,7 @@ class ParameterSpec:
                                                                 to_value=float(hi), step=0.0)]
         return desc
 
-    def check(self, value):
+    def check(self, value: object) -> str:
         """Reason why ``value`` is refused, or ``''``."""
         if self.choices and value not in self.choices:
             return f'{self.name} must be one of {", ".join(self.choices)}; got {value!r}'
@@ -84,7 +92,8 @@ def _int64(v):
     return int(v)
 
 
-def specs_from_dataclass(cls, prefix='', read_only=False, runtime=False):
+def specs_from_dataclass(cls: type, prefix: str = '', read_only: bool = False,
+                         runtime: bool = False) -> list[ParameterSpec]:
     """One :class:`ParameterSpec` per specified field of a dataclass (see ``core.spec``).
 
     Parameters
@@ -118,7 +127,7 @@ def specs_from_dataclass(cls, prefix='', read_only=False, runtime=False):
     return out
 
 
-def declare_all(node, specs):
+def declare_all(node: Node, specs: Iterable[ParameterSpec]) -> None:
     """Declare every spec on ``node``; raise ValueError for a value that breaks a choice.
 
     Out-of-range or wrongly typed overrides are refused by rclpy itself when
@@ -132,7 +141,9 @@ def declare_all(node, specs):
             raise ValueError(reason)
 
 
-def validate_change(specs, params, configured, runtime_names, apply=None):
+def validate_change(specs: Iterable[ParameterSpec], params: Iterable[Parameter],
+                    configured: bool, runtime_names: Container[str],
+                    apply: Callable[[str, Any], object] | None = None) -> SetParametersResult:
     """Answer a ``set_parameters`` request: refuse with a reason, or accept and apply."""
     by_name = {s.name: s for s in specs}
     for p in params:
@@ -166,13 +177,13 @@ class ConfigParameters:
         Name prefix of its parameters (``'golf.'``).
     """
 
-    def __init__(self, node, cls, prefix: str) -> None:
+    def __init__(self, node: Node, cls: type, prefix: str) -> None:
         self.node = node
         self.cls = cls
         self.prefix = prefix
         self.specs = specs_from_dataclass(cls, prefix=prefix)
 
-    def read(self, changes: dict | None = None):
+    def read(self, changes: dict | None = None) -> Any:
         """The config of the node's current values, with ``changes`` (field: value) applied.
 
         Raises
@@ -185,7 +196,8 @@ class ConfigParameters:
         values.update(changes or {})
         return self.cls.from_dict(values)
 
-    def change(self, params, busy: str = ''):
+    def change(self, params: Iterable[Parameter],
+               busy: str = '') -> tuple[Any | None, SetParametersResult]:
         """Answer the part of a ``set_parameters`` request that concerns this config.
 
         Returns ``(config, result)``: the new config (None if nothing of it changes or the

@@ -12,22 +12,31 @@ loop runs; a callback of a mutually exclusive group is excluded from the executo
 set while it runs).
 """
 
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable, Sequence
 import time
+from typing import TYPE_CHECKING, Any
 
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+
+if TYPE_CHECKING:
+    from rclpy.context import Context
+    from rclpy.node import Node
+    from rclpy.subscription import Subscription
 
 
 class SubscriptionWaiter:
     """Wait on a few subscriptions and take their messages directly."""
 
-    def __init__(self, context, subscriptions):
+    def __init__(self, context: Context, subscriptions: Iterable[Subscription]) -> None:
         self.subscriptions = tuple(subscriptions)
         self._context = context
         self._ws = _rclpy.WaitSet(len(self.subscriptions), 0, 0, 0, 0, 0, context.handle)
         self._handles = tuple(s.handle for s in self.subscriptions)
         self._range = range(len(self.subscriptions))
 
-    def wait(self, timeout_ns):
+    def wait(self, timeout_ns: int) -> list[bool]:
         """Block until a subscription has data or ``timeout_ns`` passed (0: poll).
 
         Returns the list of ready flags, one per subscription.
@@ -39,7 +48,7 @@ class SubscriptionWaiter:
         ws.wait(int(timeout_ns))
         return [ws.is_ready('subscription', i) for i in self._range]
 
-    def take(self, index=0):
+    def take(self, index: int = 0) -> Any | None:
         """The next message of subscription ``index``, or None."""
         sub = self.subscriptions[index]
         with sub.handle:
@@ -57,7 +66,7 @@ class InlineTaker:
     executor is then not waiting on these subscriptions).
     """
 
-    def __init__(self, node, callbacks):
+    def __init__(self, node: Node, callbacks: Sequence[Callable[[Any], object]]) -> None:
         subs = []
         for cb in callbacks:
             sub = next((s for s in node.subscriptions if s.callback == cb), None)
@@ -68,7 +77,7 @@ class InlineTaker:
         self._waiter = SubscriptionWaiter(node.context, subs)
         self._others = tuple(enumerate(callbacks))[1:]
 
-    def next(self, timeout_ns):
+    def next(self, timeout_ns: int) -> Any | None:
         """The primary's next message within ``timeout_ns``, or None (also once the context
         is shut down or an entity destroyed: the executor then ends as it would)."""
         try:

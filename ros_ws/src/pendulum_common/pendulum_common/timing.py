@@ -1,10 +1,16 @@
 """Keeping a period on a non-real-time machine, and measuring how well it was kept."""
 
+from __future__ import annotations
+
 import os
 import threading
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from rclpy.impl.rcutils_logger import RcutilsLogger
 
 # Sleep until this much before the deadline, then spin: the kernel's wake-up
 # latency on a loaded 2-core machine is typically 50-150 us, and spinning the
@@ -12,7 +18,7 @@ import numpy as np
 SPIN_MARGIN_NS = 250_000
 
 
-def deadline_sleep(deadline_ns, margin_ns=SPIN_MARGIN_NS):
+def deadline_sleep(deadline_ns: int, margin_ns: int = SPIN_MARGIN_NS) -> None:
     """Return at ``deadline_ns`` (``time.perf_counter_ns`` scale): sleep, then spin."""
     remaining = deadline_ns - time.perf_counter_ns()
     if remaining > margin_ns:
@@ -23,7 +29,8 @@ def deadline_sleep(deadline_ns, margin_ns=SPIN_MARGIN_NS):
         time.sleep(0)
 
 
-def try_realtime(priority, cpu, logger=None):
+def try_realtime(priority: int, cpu: int,
+                 logger: RcutilsLogger | None = None) -> dict[str, bool | int | None]:
     """Ask for SCHED_FIFO at ``priority`` and pin to ``cpu`` for the calling thread.
 
     Either may be refused (no privilege, a container, another OS); the loop then
@@ -47,7 +54,7 @@ def try_realtime(priority, cpu, logger=None):
     return granted
 
 
-def promote_other_threads(priority, logger=None):
+def promote_other_threads(priority: int, logger: RcutilsLogger | None = None) -> int:
     """Give every other thread of this process SCHED_FIFO at ``priority`` (Linux).
 
     A real-time thread of a Python process still needs the GIL: if a normal thread of the
@@ -78,15 +85,15 @@ def promote_other_threads(priority, logger=None):
 class PeriodStats:
     """Running statistics of measured periods over a ring of the latest samples [s]."""
 
-    def __init__(self, size=8192):
+    def __init__(self, size: int = 8192) -> None:
         self._buf = np.zeros(size)
         self._n = 0
 
-    def add(self, period_s):
+    def add(self, period_s: float) -> None:
         self._buf[self._n % self._buf.size] = period_s
         self._n += 1
 
-    def summary(self):
+    def summary(self) -> tuple[float, float, float]:
         """``(mean, p99, max)`` of the stored periods [s]; zeros before two ticks."""
         if self._n == 0:
             return 0.0, 0.0, 0.0
