@@ -14,6 +14,8 @@ controller answers it again without stepping its law.
 
 import math
 
+from numpy.typing import ArrayLike
+
 
 class StateContinuity:
     """Checks consecutive ``(t, q, dq)`` samples of a joint-state stream.
@@ -31,7 +33,8 @@ class StateContinuity:
         (a late delivery on a loaded machine is not a reset).
     """
 
-    def __init__(self, max_gap=0.25, max_jump=0.2, jump_horizon=0.02):
+    def __init__(self, max_gap: float = 0.25, max_jump: float = 0.2,
+                 jump_horizon: float = 0.02) -> None:
         if not (max_gap > 0 and max_jump > 0):
             raise ValueError('max_gap and max_jump must be > 0')
         self.max_gap = float(max_gap)
@@ -39,16 +42,16 @@ class StateContinuity:
         self.jump_horizon = float(jump_horizon)
         self.reset()
 
-    def reset(self):
+    def reset(self) -> None:
         """Forget the previous sample (the next one is accepted as a new start)."""
         self._prev = None
 
-    def check(self, t, q, dq):
+    def check(self, t: float, q: ArrayLike, dq: ArrayLike) -> str:
         """Return ``''`` if the sample continues the stream (or repeats the last one exactly),
         else the reason it does not."""
         return self.classify(t, q, dq)[1]
 
-    def classify(self, t, q, dq):
+    def classify(self, t: float, q: ArrayLike, dq: ArrayLike) -> tuple[str, str]:
         """``('new', '')``, ``('repeat', '')`` (the previous sample again, exactly) or
         ``('broken', reason)``."""
         sample = (t, tuple(q), tuple(dq))

@@ -25,12 +25,13 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pendulum_sim.core import double_furuta as df
 from pendulum_sim.core.angles import wrap
 import scipy.linalg
 
 
-def sat(x, limit):
+def sat(x: float, limit: float) -> float:
     """``x`` clipped to ``[-limit, limit]``."""
     return max(-limit, min(limit, x))
 
@@ -45,7 +46,7 @@ def _split(x, p):
     return M, h
 
 
-def pfl_torque(x, v, p):
+def pfl_torque(x: ArrayLike, v: float, p: df.DoubleFurutaParams) -> float:
     """Motor torque [N m] that gives the arm acceleration ``v`` [rad/s^2] on the model ``p``.
 
     With ``M q'' + h = [u, 0, 0]`` and ``q'' = [v, a]``: ``a = -M_ll^-1 (h_l + M_l0 v)`` and
@@ -56,13 +57,14 @@ def pfl_torque(x, v, p):
     return float(M[0, 0] * v + M[0, 1:] @ a + h[0])
 
 
-def link_accelerations(x, v, p):
+def link_accelerations(x: ArrayLike, v: float, p: df.DoubleFurutaParams) -> np.ndarray:
     """``(theta1'', theta2'')`` [rad/s^2] when the arm accelerates at ``v``."""
     M, h = _split(x, p)
     return -np.linalg.solve(M[1:, 1:], h[1:] + M[1:, 0] * v)
 
 
-def pfl_linearization(x_eq, p, eps=1e-6):
+def pfl_linearization(x_eq: ArrayLike, p: df.DoubleFurutaParams,
+                      eps: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
     """``(A, B)`` of the PFL system ``x' = f(x, v)`` at an equilibrium (central differences)."""
     x_eq = np.asarray(x_eq, dtype=float)
 
@@ -91,7 +93,7 @@ class LinearFeedback:
     arm_clip: float = 1.0
     P: np.ndarray = None
 
-    def error(self, x, theta0_ref=0.0):
+    def error(self, x: ArrayLike, theta0_ref: float = 0.0) -> np.ndarray:
         x = np.asarray(x, dtype=float)
         e = x - self.x_eq
         e[0] = sat(x[0] - theta0_ref, self.arm_clip)
@@ -103,7 +105,7 @@ class LinearFeedback:
         return float(-(self.K @ self.error(x, theta0_ref))[0])
 
 
-def lqr(A, B, Q, R):
+def lqr(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """Continuous LQR gain ``K = R^-1 B' P`` and ``P`` (``scipy.linalg.solve_continuous_are``)."""
     R = np.atleast_2d(R)
     P = scipy.linalg.solve_continuous_are(A, B, Q, R)
@@ -115,7 +117,8 @@ Q_UD = np.diag([2.0, 200.0, 5.0, 1.0, 5.0, 0.5])
 Q_UU = np.diag([2.0, 300.0, 300.0, 1.0, 5.0, 5.0])
 
 
-def lqr_at(name, p, Q=None, r=1.0, arm_clip=1.0):
+def lqr_at(name: str, p: df.DoubleFurutaParams, Q: ArrayLike | None = None, r: float = 1.0,
+           arm_clip: float = 1.0) -> LinearFeedback:
     """LQR :class:`LinearFeedback` at the equilibrium ``name`` (``'UD'`` or ``'UU'``)."""
     x_eq = df.EQUILIBRIA[name]
     A, B = pfl_linearization(x_eq, p)
@@ -155,11 +158,11 @@ class RobustDesign:
     D: np.ndarray
 
     @property
-    def decay_rate(self):
+    def decay_rate(self) -> float:
         """``mu = lambda_min(Q) / lambda_max(P)`` [1/s]: ``V' <= -mu V + gamma^2 w^2``."""
         return float(np.min(np.linalg.eigvalsh(self.Q)) / np.max(np.linalg.eigvalsh(self.P)))
 
-    def ultimate_bound(self, w_max):
+    def ultimate_bound(self, w_max: float) -> float:
         """Bound ``gamma^2 w_max^2 / mu`` on ``V`` that the closed loop enters and keeps."""
         return self.gamma**2 * w_max**2 / self.decay_rate
 
@@ -171,7 +174,8 @@ class RobustDesign:
 Q_RS = np.diag([2.0, 400.0, 2.0, 10.0])
 
 
-def robust_link1_design(p, gamma=2.0, r=1.0, Q=None):
+def robust_link1_design(p: df.DoubleFurutaParams, gamma: float = 2.0, r: float = 1.0,
+                        Q: ArrayLike | None = None) -> RobustDesign:
     """:class:`RobustDesign` for the parameters ``p`` (see its docstring for the guarantee).
 
     Raises
@@ -206,7 +210,7 @@ def robust_link1_design(p, gamma=2.0, r=1.0, Q=None):
 
 # -- energies and energy laws ------------------------------------------------------------------
 
-def link1_energy(x, p):
+def link1_energy(x: ArrayLike, p: df.DoubleFurutaParams) -> float:
     """Energy of link 1 with link 2's mass lumped at joint 2, zero hanging at rest [J].
 
     ``E1 = 1/2 (J1 + m1 l1^2 + m2 L1^2) theta1'^2 + g (m1 l1 + m2 L1)(1 + cos theta1)``; the
@@ -218,12 +222,13 @@ def link1_energy(x, p):
     return 0.5 * m11 * x[4] ** 2 + p.g * k1 * (1.0 + math.cos(x[1]))
 
 
-def link1_energy_ud(p):
+def link1_energy_ud(p: df.DoubleFurutaParams) -> float:
     """:func:`link1_energy` at Up-Down [J]."""
     return 2.0 * p.g * (p.m1 * p.l1 + p.m2 * p.L1)
 
 
-def link1_energy_law(x, p, k_e, v_max, e_target=None, kick=None):
+def link1_energy_law(x: ArrayLike, p: df.DoubleFurutaParams, k_e: float, v_max: float,
+                     e_target: float | None = None, kick: float | None = None) -> float:
     """Arm acceleration pumping (or draining) link 1 toward ``e_target`` [rad/s^2].
 
     ``dE1/dt = -a1 cos(theta1) theta1' v`` (``a1 = (m1 l1 + m2 L1) L0``, link 2 ignored), so
@@ -240,18 +245,18 @@ def link1_energy_law(x, p, k_e, v_max, e_target=None, kick=None):
     return sat(k_e * e * s, v_max)
 
 
-def link2_energy(x, p):
+def link2_energy(x: ArrayLike, p: df.DoubleFurutaParams) -> float:
     """The paper's ``U2 = 1/2 (J2 + m2 l2^2) theta2'^2 + m2 g l2 (1 + cos theta2)`` [J]."""
     return df.partial_energies(x, p)[1]
 
 
-def link2_energy_rate_gain(x, p):
+def link2_energy_rate_gain(x: ArrayLike, p: df.DoubleFurutaParams) -> float:
     """``b(x)`` in ``dU2/dt = c(x) + b(x) v``: the authority of the arm on ``U2`` [J/rad]."""
     a_v = link_accelerations(x, 1.0, p) - link_accelerations(x, 0.0, p)
     return (p.J2 + p.m2 * p.l2**2) * x[5] * a_v[1]
 
 
-def link2_energy_law(x, p, alpha, k_e):
+def link2_energy_law(x: ArrayLike, p: df.DoubleFurutaParams, alpha: float, k_e: float) -> float:
     """Arm acceleration driving ``U2 -> U2d = 2 m2 g l2 + alpha`` [rad/s^2] (unsaturated).
 
     Derivative of ``V = U2 - U2d``: ``V' = c(x) + b(x) v``; ``v = -k_e V b(x)`` makes the
@@ -262,7 +267,7 @@ def link2_energy_law(x, p, alpha, k_e):
     return -k_e * (link2_energy(x, p) - u2d) * link2_energy_rate_gain(x, p)
 
 
-def lc_period(p, alpha, n=2000):
+def lc_period(p: df.DoubleFurutaParams, alpha: float, n: int = 2000) -> float:
     """Rotation period [s] of link 2 about a fixed upright link 1 at ``U2 = 2 m2 g l2 + alpha``.
 
     ``T = int_0^{2 pi} dtheta / |theta2'(theta)|`` with ``1/2 J theta2'^2 = 2 m2 g l2 + alpha -

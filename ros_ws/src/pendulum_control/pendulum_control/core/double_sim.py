@@ -10,6 +10,7 @@ passes here passes in a lockstep ROS run up to the transport.
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pendulum_sim.core import double_furuta as df
 from pendulum_sim.core.hardware import Imperfections, SimulatedPlant
 
@@ -18,7 +19,8 @@ from pendulum_control.core.double_transfer import DoubleConfig, DoubleTransfer, 
 from pendulum_control.core.loop import run_closed_loop
 
 
-def run(path: str, x0=None, p=None, config: DoubleConfig | None = None, period: float = 0.005,
+def run(path: str, x0: ArrayLike | None = None, p: df.DoubleFurutaParams | None = None,
+        config: DoubleConfig | None = None, period: float = 0.005,
         t_final: float | None = None, hold: float = 5.0, max_effort: float = 200.0,
         substeps: int = 2, record_every: int = 1, stop_on_hold: bool = True,
         imperfections: Imperfections | None = None) -> dict:

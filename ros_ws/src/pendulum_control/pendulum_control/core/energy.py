@@ -18,10 +18,11 @@ that sign.
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pendulum_sim.core import furuta
 
 
-def sign3(x):
+def sign3(x: float) -> float:
     """Three-valued sign of the paper: 1 for ``x > 0``, 0 for ``x == 0``, -1 for ``x < 0``."""
     if x > 0.0:
         return 1.0
@@ -30,12 +31,13 @@ def sign3(x):
     return 0.0
 
 
-def sat(x, alpha):
+def sat(x: float, alpha: float) -> float:
     """Saturate ``x`` to ``[-alpha, alpha]`` (``alpha >= 0``)."""
     return min(max(x, -alpha), alpha)
 
 
-def pendulum_energy(theta, dtheta, pivot_inertia, m, l, g=9.81):
+def pendulum_energy(theta: float, dtheta: float, pivot_inertia: float, m: float, l: float,
+                    g: float = 9.81) -> float:
     """Pendulum energy about its pivot, potential zero at pivot height [J].
 
     Parameters
@@ -58,7 +60,8 @@ def pendulum_energy(theta, dtheta, pivot_inertia, m, l, g=9.81):
     return 0.5 * pivot_inertia * dtheta**2 + m * g * l * math.cos(theta)
 
 
-def energy_pump(E, E_ref, theta, dtheta, k_e, alpha):
+def energy_pump(E: float, E_ref: float, theta: float, dtheta: float, k_e: float,
+                alpha: float) -> float:
     """Paper's law ``sat_alpha(k_e (E_ref - E)) sign(cos(theta) theta')``.
 
     Parameters
@@ -80,7 +83,8 @@ def energy_pump(E, E_ref, theta, dtheta, k_e, alpha):
     return sat(k_e * (E_ref - E), alpha) * sign3(math.cos(theta) * dtheta)
 
 
-def furuta_pump_acceleration(x, p, E_ref, k_e, alpha):
+def furuta_pump_acceleration(x: ArrayLike, p: furuta.FurutaParams, E_ref: float, k_e: float,
+                             alpha: float) -> float:
     """Base acceleration [rad/s^2] that pumps the rotary pendulum's energy towards ``E_ref``.
 
     Parameters
@@ -104,7 +108,7 @@ def furuta_pump_acceleration(x, p, E_ref, k_e, alpha):
     return -energy_pump(E, E_ref, x[1], x[3], k_e, alpha)
 
 
-def energy_rate_from_base(x, f, p):
+def energy_rate_from_base(x: ArrayLike, f: float, p: furuta.FurutaParams) -> float:
     """``dE/dt`` of the pendulum for base acceleration ``f`` on the full model [W].
 
     Besides the pumping term ``-m1 L0 l1 cos(theta1) theta1' f`` it holds the centrifugal

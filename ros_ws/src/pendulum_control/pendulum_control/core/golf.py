@@ -56,6 +56,7 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pendulum_common.core.spec import (
     Specified,
     document_fields,
@@ -167,12 +168,13 @@ class GolfConfig(Specified):
                                  f'{2.0 * math.sqrt(kp):g}, got {kd!r}')
 
     @property
-    def gains(self):
+    def gains(self) -> reg.RegulationGains:
         """Approach regulation gains."""
         return reg.RegulationGains(self.k1, self.k2, self.k3, self.kp, self.kd)
 
 
-def time_to_angle(theta1, dtheta1, delta, omega0, n=64):
+def time_to_angle(theta1: float, dtheta1: float, delta: float, omega0: float,
+                  n: int = 64) -> float:
     """Time for a free pendulum at constant energy to turn ``delta`` >= 0 rad further [s].
 
     Parameters
@@ -344,7 +346,7 @@ class GolfSwing:
         """
         return self.fsm.abort(t, reason)
 
-    def notify_impact(self, t: float, pre_state, post_state) -> None:
+    def notify_impact(self, t: float, pre_state: ArrayLike, post_state: ArrayLike) -> None:
         """The plant's contact sensor fired: impact/approach -> follow_through.
 
         A contact in accelerate means the ball was touched out of turn: abort. Contacts in
@@ -450,7 +452,7 @@ class GolfSwing:
         return energy_law.sat(f_brake + f_base, cfg.alpha)
 
     # ------------------------------------------------------------------ the step
-    def step(self, t: float, x) -> float:
+    def step(self, t: float, x: ArrayLike) -> float:
         """Run the guards of the current phase, then its law.
 
         Parameters

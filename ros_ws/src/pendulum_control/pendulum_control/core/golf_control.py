@@ -20,9 +20,12 @@ impact reaches the controller before it answers the next reading, stamped as the
 ``golf/impact`` (plant time after the step).
 """
 
+from __future__ import annotations
+
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pendulum_sim.core import furuta
@@ -30,6 +33,9 @@ from pendulum_sim.core import furuta
 from pendulum_control.core.continuity import StateContinuity
 from pendulum_control.core.golf import GolfConfig, GolfSwing
 from pendulum_control.core.loop import Answer
+
+if TYPE_CHECKING:
+    from pendulum_sim.core.hardware import SimulatedPlant
 
 
 @dataclass(frozen=True)
@@ -209,7 +215,7 @@ class BallSensor:
     impact: Impact | None = None
     impact_result: object = None
 
-    def observe(self, plant, tick: int,
+    def observe(self, plant: SimulatedPlant, tick: int,
                 previous: tuple[float, np.ndarray] | None) -> Iterable[tuple[int, Impact]]:
         """The impact, due at once, if the head met the ball during the period that ended."""
         if previous is None or self.station.hit:

@@ -10,9 +10,11 @@ machine learns of it before it answers the next reading, as in a lockstep ROS ru
 find no ball.
 """
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pendulum_sim.core import furuta
 from pendulum_sim.core.angles import wrap
 from pendulum_sim.core.ball_station import BallStation
@@ -92,12 +94,13 @@ class PassageLog:
         ``phase() -> str``, the controller's phase to log with a passage.
     """
 
-    def __init__(self, ball_position: float, phase) -> None:
+    def __init__(self, ball_position: float, phase: Callable[[], str]) -> None:
         self.ball_position = float(ball_position)
         self.phase = phase
         self.passages: list[tuple[float, float, str]] = []
 
-    def observe(self, plant, tick: int, previous) -> tuple:
+    def observe(self, plant: SimulatedPlant, tick: int,
+                previous: tuple[float, np.ndarray] | None) -> tuple:
         """Log a passage during the period that ended; no events."""
         if previous is not None and crossing_fraction(float(previous[1][1]),
                                                       float(plant.x[1])) is not None:
@@ -106,7 +109,9 @@ class PassageLog:
 
 
 def simulate_golf(model: furuta.FurutaParams, config: GolfConfig, dt: float = 0.0015,
-                  t_max: float = 12.0, impact_fn=None, x0=None, stop_when_done: bool = True,
+                  t_max: float = 12.0,
+                  impact_fn: Callable[[np.ndarray], object] | None = None,
+                  x0: ArrayLike | None = None, stop_when_done: bool = True,
                   max_effort: float | None = None,
                   plant: furuta.FurutaParams | None = None) -> GolfRun:
     """Run a golf shot offline.

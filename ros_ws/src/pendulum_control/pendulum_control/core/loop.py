@@ -18,13 +18,18 @@ tests measure the loop the users run, minus DDS. The order is the lockstep plant
    (:attr:`Answer.finished`), at the tick limit, or if the plant's state is no longer finite.
 """
 
+from __future__ import annotations
+
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 import heapq
 import itertools
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from pendulum_sim.core.hardware import SimulatedPlant
 
 
 @dataclass(frozen=True)
@@ -64,7 +69,7 @@ class ControllerCore(Protocol):
 class Sensor(Protocol):
     """Observes the true plant after every period and reports events to the controller."""
 
-    def observe(self, plant, tick: int,
+    def observe(self, plant: SimulatedPlant, tick: int,
                 previous: tuple[float, np.ndarray] | None) -> Iterable[tuple[int, object]]:
         """Events ``(due tick, event)`` seen at ``tick``; ``previous`` is the plant's
         ``(t, x)`` before the period that just ended (None at the start). A sensor may change
@@ -90,7 +95,7 @@ class Trace:
     x: list = field(default_factory=list)
     effort: list = field(default_factory=list)
 
-    def arrays(self) -> 'Trace':
+    def arrays(self) -> Trace:
         """The same trace with numpy arrays instead of lists."""
         return Trace(self.every, np.asarray(self.t), np.asarray(self.x),
                      np.asarray(self.effort))
@@ -126,8 +131,9 @@ class LoopResult:
 OnTick = Callable[[int, object, Answer, object], bool]
 
 
-def run_closed_loop(plant, controller: ControllerCore, sensors: Sequence[Sensor] = (),
-                    max_ticks: int = 10**7, on_tick: OnTick | None = None,
+def run_closed_loop(plant: SimulatedPlant, controller: ControllerCore,
+                    sensors: Sequence[Sensor] = (), max_ticks: int = 10**7,
+                    on_tick: OnTick | None = None,
                     record_every: int | None = None) -> LoopResult:
     """Step ``plant`` and ``controller`` in the lockstep plant node's order (module docstring).
 

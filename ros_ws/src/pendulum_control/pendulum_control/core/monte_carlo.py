@@ -4,10 +4,11 @@ Used by ``scripts/robustness_golf.py``: the spread of a figure over the runs and
 interval on a success rate.
 """
 
+from collections.abc import Iterable, Sequence
 import math
 
 
-def spread(values):
+def spread(values: Iterable[float | None]) -> dict[str, float | int | None]:
     """Mean, standard deviation, extremes and percentiles of the finite ``values``.
 
     Returns
@@ -30,7 +31,7 @@ def spread(values):
     return out
 
 
-def percentile(sorted_values, q):
+def percentile(sorted_values: Sequence[float], q: float) -> float:
     """Linear-interpolation percentile ``q`` in [0, 100] of an ascending non-empty sequence."""
     if not sorted_values:
         raise ValueError('percentile of no values')
@@ -42,7 +43,7 @@ def percentile(sorted_values, q):
     return sorted_values[lo] + (sorted_values[hi] - sorted_values[lo]) * (pos - lo)
 
 
-def wilson_interval(successes, n, z=1.959964):
+def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
     """Wilson score interval of a binomial proportion (95 % by default).
 
     Returns

@@ -13,10 +13,11 @@ the spinning pendulum on the arm (``-m1 L0 l1 sin(theta1) theta1'^2`` in ``b1``,
 """
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pendulum_sim.core import furuta
 
 
-def pfl_torque(x, f, p):
+def pfl_torque(x: ArrayLike, f: float, p: furuta.FurutaParams) -> float:
     """Motor torque [N m] that gives base acceleration ``f`` [rad/s^2] on the model ``p``.
 
     Parameters
@@ -38,7 +39,7 @@ def pfl_torque(x, f, p):
     return float((M[0, 0] - r * M[1, 0]) * f - r * b[1] + b[0])
 
 
-def pendulum_acceleration(x, f, p):
+def pendulum_acceleration(x: ArrayLike, f: float, p: furuta.FurutaParams) -> float:
     """Pendulum acceleration ``theta1''`` [rad/s^2] when the base accelerates at ``f``."""
     x = np.asarray(x, dtype=float)
     M = furuta.mass_matrix(x[:2], p)
@@ -46,6 +47,6 @@ def pendulum_acceleration(x, f, p):
     return float(-(b[1] + M[1, 0] * f) / M[1, 1])
 
 
-def base_acceleration(x, u, p):
+def base_acceleration(x: ArrayLike, u: float, p: furuta.FurutaParams) -> float:
     """Base acceleration [rad/s^2] that a motor torque ``u`` [N m] produces (inverse of PFL)."""
     return float(furuta.dynamics(0.0, x, [u], p)[2])

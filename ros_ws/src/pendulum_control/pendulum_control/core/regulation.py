@@ -27,11 +27,19 @@ terms neglected above (centrifugal coupling of the base rate, pendulum friction)
 the PFL in torque, not by the Lyapunov argument.
 """
 
+from __future__ import annotations
+
+from collections.abc import Sequence
 from dataclasses import dataclass
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pendulum_common.core.spec import Specified, document_fields, positive
+
+if TYPE_CHECKING:
+    from pendulum_sim.core.furuta import FurutaParams
 
 
 @document_fields
@@ -50,12 +58,12 @@ class RegulationGains(Specified):
         check_gain_condition(self.kp, self.kd)
 
     @property
-    def k(self):
+    def k(self) -> float:
         """Slope of the switching line ``sigma = k rho2 + rho3`` (see :func:`switching_slope`)."""
         return switching_slope(self.kp, self.kd)
 
 
-def check_gain_condition(kp, kd):
+def check_gain_condition(kp: float, kd: float) -> None:
     """Raise ``ValueError`` unless ``0 < 2 sqrt(kp) < kd``."""
     if not (kp > 0.0 and 2.0 * math.sqrt(kp) < kd):
         raise ValueError(
@@ -63,7 +71,7 @@ def check_gain_condition(kp, kd):
         )
 
 
-def switching_slope(kp, kd):
+def switching_slope(kp: float, kd: float) -> float:
     """Slope ``k`` of the switching line solving ``k (kd - k) / kp = 1``.
 
     Both roots ``(kd -+ sqrt(kd^2 - 4 kp)) / 2`` are closed-loop eigen-directions of the PD law;
@@ -74,13 +82,13 @@ def switching_slope(kp, kd):
     return 0.5 * (kd - math.sqrt(kd * kd - 4.0 * kp))
 
 
-def lyapunov_value(rho, gains):
+def lyapunov_value(rho: Sequence[float], gains: RegulationGains) -> float:
     """``V = k1 rho1^2 + k2 rho2^2 + k3 rho3^2``."""
     r1, r2, r3 = rho
     return gains.k1 * r1 * r1 + gains.k2 * r2 * r2 + gains.k3 * r3 * r3
 
 
-def lyapunov_rate(x, u, gains, c):
+def lyapunov_rate(x: Sequence[float], u: float, gains: RegulationGains, c: float) -> float:
     """``dV/dt`` along eq. 3 for input ``u`` (normalised state ``x = [x1, x2, x3, x4]``).
 
     ``rho2 = x3`` and ``rho3 = x4``; ``c`` is the energy offset in ``rho1``.
@@ -92,29 +100,31 @@ def lyapunov_rate(x, u, gains, c):
     )
 
 
-def in_decrease_region(rho2, rho3, gains):
+def in_decrease_region(rho2: float, rho3: float, gains: RegulationGains) -> bool:
     """Whether the second term of eq. 4 is non-positive: ``rho2 (rho2 + 8 k2/kp^2 rho3) <= 0``."""
     return rho2 * (rho2 + 8.0 * gains.k2 / gains.kp**2 * rho3) <= 0.0
 
 
-def lyapunov_control(rho1, rho2, rho3, x1, x2, gains):
+def lyapunov_control(rho1: float, rho2: float, rho3: float, x1: float, x2: float,
+                     gains: RegulationGains) -> float:
     """``u = -4 k1 rho1 x2 cos x1 - kp rho2 - 2 k3 rho3`` (normalised)."""
     return (
         -4.0 * gains.k1 * rho1 * x2 * math.cos(x1) - gains.kp * rho2 - 2.0 * gains.k3 * rho3
     )
 
 
-def switching_control(rho2, rho3, gains):
+def switching_control(rho2: float, rho3: float, gains: RegulationGains) -> float:
     """``u = -kp rho2 - kd rho3`` (normalised)."""
     return -gains.kp * rho2 - gains.kd * rho3
 
 
-def sigma(rho2, rho3, gains):
+def sigma(rho2: float, rho3: float, gains: RegulationGains) -> float:
     """Switching function ``sigma = k rho2 + rho3``."""
     return gains.k * rho2 + rho3
 
 
-def regulate(rho, x1, x2, gains):
+def regulate(rho: Sequence[float], x1: float, x2: float,
+             gains: RegulationGains) -> tuple[float, str]:
     """The combined law: Lyapunov law in the decrease region, switching law outside.
 
     Returns
@@ -130,7 +140,8 @@ def regulate(rho, x1, x2, gains):
     return switching_control(rho2, rho3, gains), 'switching'
 
 
-def normalised_dynamics(t, x, u, params=None):
+def normalised_dynamics(t: float, x: Sequence[float], u: ArrayLike,
+                        params: object = None) -> np.ndarray:
     """Eq. 3 of the paper as ``f(t, x, u, params)`` (``params`` unused)."""
     x1, x2, _, x4 = x
     uu = float(np.ravel(u)[0])
@@ -159,7 +170,7 @@ class Scaling:
     accel_unit: float
 
     @classmethod
-    def from_model(cls, p):
+    def from_model(cls, p: FurutaParams) -> Scaling:
         """Build from :class:`pendulum_sim.core.furuta.FurutaParams`."""
         m22 = p.J1 + p.m1 * p.l1**2
         mgl = p.m1 * p.g * p.l1
@@ -170,7 +181,8 @@ class Scaling:
             accel_unit=p.g / p.L0,
         )
 
-    def rho(self, E, E_ref, base_error, base_rate_error):
+    def rho(self, E: float, E_ref: float, base_error: float,
+            base_rate_error: float) -> tuple[float, float, float]:
         """Normalised ``(rho1, rho2, rho3)`` from energies [J] and base errors [rad, rad/s]."""
         return (
             2.0 * (E - E_ref) / self.energy_unit,
@@ -178,14 +190,14 @@ class Scaling:
             -self.beta * base_rate_error / self.omega0,
         )
 
-    def x2(self, dtheta1):
+    def x2(self, dtheta1: float) -> float:
         """Normalised pendulum rate."""
         return dtheta1 / self.omega0
 
-    def base_acceleration(self, u):
+    def base_acceleration(self, u: float) -> float:
         """Base acceleration [rad/s^2] for the normalised input ``u``."""
         return -self.accel_unit * u
 
-    def normalised_input(self, f):
+    def normalised_input(self, f: float) -> float:
         """Normalised input for the base acceleration ``f`` [rad/s^2]."""
         return -f / self.accel_unit

@@ -34,10 +34,12 @@ Design (documented in ``docs/spherical_balance.md``):
 Nothing here imports rclpy. Units: SI, radians; states are deviations from ``theta0``.
 """
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pendulum_common.core.spec import (
     Specified,
     document_fields,
@@ -73,13 +75,13 @@ class SphericalLqgConfig(Specified):
     max_effort: float = positive(20.0, 'N m', "Saturation of the regulator's torques")
 
 
-def continuous_model(p):
+def continuous_model(p: model.SphericalScaraParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(A, B, C)`` of eqs. (2)-(3) at the upright point: shapes (8, 8), (8, 2), (4, 8)."""
     A, B = model.linearize_at(model.EQUILIBRIA['upright'], p)
     return A, B, model.output_matrix(p)
 
 
-def discretize(A, B, ts):
+def discretize(A: ArrayLike, B: ArrayLike, ts: float) -> tuple[np.ndarray, np.ndarray]:
     """Zero-order-hold discretisation ``(Ad, Bd)`` at period ``ts`` [s]."""
     n, m = B.shape
     big = np.zeros((n + m, n + m))
@@ -89,13 +91,14 @@ def discretize(A, B, ts):
     return e[:n, :n], e[:n, n:]
 
 
-def lq_gain(Ad, Bd, Q, R):
+def lq_gain(Ad: ArrayLike, Bd: ArrayLike, Q: ArrayLike, R: ArrayLike) -> np.ndarray:
     """Discrete LQ state feedback ``K`` (``u = -K x``) via ``solve_discrete_are``."""
     P = scipy.linalg.solve_discrete_are(Ad, Bd, Q, R)
     return np.linalg.solve(R + Bd.T @ P @ Bd, Bd.T @ P @ Ad)
 
 
-def kalman_gain(Ad, C, Qw, Rv):
+def kalman_gain(Ad: ArrayLike, C: ArrayLike, Qw: ArrayLike,
+                Rv: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """Steady-state Kalman (measurement-update) gain ``L`` and prior covariance ``P``.
 
     The filter is ``xhat = xpred + L (y - C xpred)``.
@@ -105,7 +108,9 @@ def kalman_gain(Ad, C, Qw, Rv):
     return L, P
 
 
-def periodic_tip_gain(Ad, Qw, Cj, Rj, Lj, Ct, Rt, m, cycles=400):
+def periodic_tip_gain(Ad: np.ndarray, Qw: ArrayLike, Cj: np.ndarray, Rj: ArrayLike,
+                      Lj: np.ndarray, Ct: np.ndarray, Rt: ArrayLike, m: int,
+                      cycles: int = 400) -> tuple[np.ndarray, np.ndarray]:
     """Tip gain ``Lt`` of the periodic filter: joints (gain ``Lj``) every step, tip every ``m``.
 
     Iterates the covariance over camera cycles (Joseph form for the fixed ``Lj``) until it
@@ -147,25 +152,27 @@ class SphericalDesign:
     params: object = None
 
     @property
-    def Cj(self):
+    def Cj(self) -> np.ndarray:
         return self.C[list(JOINT_ROWS)]
 
     @property
-    def Ct(self):
+    def Ct(self) -> np.ndarray:
         return self.C[list(TIP_ROWS)]
 
-    def regulator_poles(self):
+    def regulator_poles(self) -> np.ndarray:
         """Eigenvalues of ``Ad - Bd K`` (inside the unit circle)."""
         return np.linalg.eigvals(self.Ad - self.Bd @ self.K)
 
-    def observer_cycle_matrix(self):
+    def observer_cycle_matrix(self) -> np.ndarray:
         """Error dynamics over one camera period: ``(I - Lt Ct) Phi^m``, ``Phi = (I-LjCj) Ad``."""
         n = self.Ad.shape[0]
         phi = (np.eye(n) - self.Lj @ self.Cj) @ self.Ad
         return (np.eye(n) - self.Lt @ self.Ct) @ np.linalg.matrix_power(phi, self.m)
 
 
-def design(p, ts, camera_period, config=None, arm_only_joint_gain=True):
+def design(p: model.SphericalScaraParams, ts: float, camera_period: float,
+           config: SphericalLqgConfig | None = None,
+           arm_only_joint_gain: bool = True) -> SphericalDesign:
     """The LQ regulator and observer gains for plant ``p``.
 
     Parameters
@@ -221,14 +228,14 @@ class DelayedTipObserver:
         How far back a late measurement is still applied [s]; older ones are dropped (counted).
     """
 
-    def __init__(self, d, history_s=0.5):
+    def __init__(self, d: SphericalDesign, history_s: float = 0.5) -> None:
         self.d = d
         n = d.Ad.shape[0]
         self.n_hist = max(4, int(math.ceil(history_s / d.ts)) + 1)
         self._phi = (np.eye(n) - d.Lj @ d.Cj) @ d.Ad
         self.reset()
 
-    def reset(self, x0=None):
+    def reset(self, x0: ArrayLike | None = None) -> None:
         n = self.d.Ad.shape[0]
         self.x = np.zeros(n) if x0 is None else np.array(x0, dtype=float)
         self.u = np.zeros(self.d.Bd.shape[1])
@@ -243,7 +250,7 @@ class DelayedTipObserver:
         self.max_tip_delay = 0.0
         self.started = False
 
-    def step(self, t, joints):
+    def step(self, t: float, joints: ArrayLike) -> np.ndarray:
         """Advance to the step at plant time ``t`` [s] with the encoder angles [rad] (absolute).
 
         Returns the posterior estimate (deviation from ``theta0``), shape (8,).
@@ -278,11 +285,11 @@ class DelayedTipObserver:
         if not measured:
             self.missed_states += 1
 
-    def record_input(self, u):
+    def record_input(self, u: ArrayLike) -> None:
         """The command applied from the newest step on (N m)."""
         self.u = np.asarray(u, dtype=float).copy()
 
-    def tip_innovation(self, x, xy):
+    def tip_innovation(self, x: np.ndarray, xy: ArrayLike) -> np.ndarray:
         """Tip innovation of estimate ``x`` in link 2's frame at theta0 [m].
 
         The prediction uses the nonlinear eq. (3) (:func:`spherical_scara.outputs`) and the
@@ -301,7 +308,7 @@ class DelayedTipObserver:
         c, s = math.cos(x[0] + x[1]), math.sin(x[0] + x[1])
         return np.array([c * nu[0] + s * nu[1], -s * nu[0] + c * nu[1]])
 
-    def tip(self, t_stamp, xy):
+    def tip(self, t_stamp: float, xy: ArrayLike) -> bool:
         """Apply a tip measurement (absolute workspace x, y [m]) showing the state at ``t_stamp``.
 
         Returns True if applied, False if its stamp is not in the history (too old, or newer than
@@ -343,17 +350,18 @@ class SphericalBalancer:
     camera measurement. ``x_hat`` holds the deviation estimate.
     """
 
-    def __init__(self, p, ts, camera_period, config=None, history_s=0.5):
+    def __init__(self, p: model.SphericalScaraParams, ts: float, camera_period: float,
+                 config: SphericalLqgConfig | None = None, history_s: float = 0.5) -> None:
         self.config = config or SphericalLqgConfig()
         self.design = design(p, ts, camera_period, self.config)
         self.observer = DelayedTipObserver(self.design, history_s)
         self.effort = np.zeros(2)
 
     @property
-    def x_hat(self):
+    def x_hat(self) -> np.ndarray:
         return self.observer.x
 
-    def step(self, t, joints):
+    def step(self, t: float, joints: ArrayLike) -> np.ndarray:
         x = self.observer.step(t, joints)
         u = -self.design.K @ x
         lim = self.config.max_effort
@@ -364,11 +372,11 @@ class SphericalBalancer:
         self.effort = u
         return u
 
-    def tip(self, t_stamp, xy):
+    def tip(self, t_stamp: float, xy: ArrayLike) -> bool:
         return self.observer.tip(t_stamp, xy)
 
 
-def pendulum_deviation(theta):
+def pendulum_deviation(theta: Sequence[float]) -> tuple[float, float]:
     """The paper's Fig. 6 quantities ``(x3, x4)``: pendulum angles minus upright [rad]."""
     theta = np.asarray(theta, dtype=float)
     return theta[2] - model.THETA0[2], theta[3] - model.THETA0[3]
