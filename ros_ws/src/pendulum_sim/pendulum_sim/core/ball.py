@@ -26,16 +26,16 @@ class Ball(Specified):
     inertia_factor: float = positive(0.4, '', 'k in I = k m r^2')
 
     @property
-    def radius(self):
+    def radius(self) -> float:
         """Radius [m]."""
         return 0.5 * self.diameter
 
     @property
-    def area(self):
+    def area(self) -> float:
         """Frontal (cross-section) area ``pi r^2`` [m^2], the aerodynamic reference area."""
         return math.pi * self.radius**2
 
     @property
-    def inertia(self):
+    def inertia(self) -> float:
         """Moment of inertia about a diameter, ``k m r^2`` [kg m^2]."""
         return self.inertia_factor * self.mass * self.radius**2

@@ -71,18 +71,18 @@ def _bearman_harvey_drag(s):
     return c0 + (c1 - c0) * (min(s, s1) - s0) / (s1 - s0)
 
 
-def smits_smith(s):
+def smits_smith(s: float) -> tuple[float, float]:
     """Smits & Smith (1994) coefficients ``(C_D, C_L)`` at spin ratio ``s >= 0``."""
     return 0.24 + 0.18 * s, 0.54 * s**0.4
 
 
-def ferguson2022(s):
+def ferguson2022(s: float) -> tuple[float, float]:
     """Ferguson, McNally & McPhee (2022) coefficients ``(C_D, C_L)``, ``s`` clamped to 0.02-0.75."""
     s = min(max(s, FERGUSON_S_RANGE[0]), FERGUSON_S_RANGE[1])
     return 0.1304 + 0.9287 * s - 0.8259 * s * s, 0.0504 + 1.2031 * s - 1.149 * s * s
 
 
-def bearman_harvey(s):
+def bearman_harvey(s: float) -> tuple[float, float]:
     """Bearman & Harvey (1976) table interpolation ``(C_D, C_L)`` at spin ratio ``s >= 0``."""
     ss = [0.0] + [p[0] for p in BEARMAN_HARVEY_LIFT]
     cl = [0.0] + [p[1] for p in BEARMAN_HARVEY_LIFT]
@@ -94,7 +94,7 @@ def _saturating(s, a, s0):
 
 
 @functools.lru_cache(maxsize=1)
-def davies_lift_fit():
+def davies_lift_fit() -> tuple[float, float]:
     """Least-squares ``(a, s0)`` of ``C_L = a (1 - exp(-S/s0))`` through the Bearman & Harvey table.
 
     Returns
@@ -107,7 +107,7 @@ def davies_lift_fit():
     return float(a), float(s0)
 
 
-def davies(s):
+def davies(s: float) -> tuple[float, float]:
     """Davies-shaped (saturating) lift fitted to Bearman & Harvey, with their drag line."""
     a, s0 = davies_lift_fit()
     return _bearman_harvey_drag(s), float(_saturating(s, a, s0))
@@ -121,7 +121,7 @@ COEFFICIENT_MODELS = {
 }
 
 
-def coefficients(model, s):
+def coefficients(model: str, s: float) -> tuple[float, float]:
     """Drag and lift coefficients of a named model at a signed spin ratio.
 
     Parameters
@@ -201,8 +201,9 @@ def _rhs(ball, rho, model, g):
     return f
 
 
-def fly(speed, launch_angle, spin, model='smits_smith', ball=None, rho=RHO_AIR, dt=0.01,
-        launch_height=0.0, g=G, t_max=60.0):
+def fly(speed: float, launch_angle: float, spin: float, model: str = 'smits_smith',
+        ball: Ball | None = None, rho: float = RHO_AIR, dt: float = 0.01,
+        launch_height: float = 0.0, g: float = G, t_max: float = 60.0) -> FlightResult:
     """Fly a ball from launch to the ground.
 
     Parameters

@@ -5,12 +5,20 @@ did in the paper (Sec. 4): it notices the contact, jumps the pendulum's
 velocities across the impulse, and predicts the ball's flight.
 """
 
+from __future__ import annotations
+
 from dataclasses import dataclass
 import math
+from typing import TYPE_CHECKING
+
+from numpy.typing import ArrayLike
 
 from .ball_flight import fly
 from .contact import ContactDetector
 from .impact import DEFAULT_LOFT, apply_impact
+
+if TYPE_CHECKING:
+    from .furuta import FurutaParams
 
 
 @dataclass(frozen=True)
@@ -49,8 +57,8 @@ class BallStation:
         Aerodynamic coefficient model of :func:`ball_flight.fly`.
     """
 
-    def __init__(self, params, ball_position=0.0, window=0.5, loft=DEFAULT_LOFT,
-                 flight_model='davies'):
+    def __init__(self, params: FurutaParams, ball_position: float = 0.0, window: float = 0.5,
+                 loft: float = DEFAULT_LOFT, flight_model: str = 'davies') -> None:
         if not (math.isfinite(loft) and 0.0 <= loft < math.pi / 2):
             raise ValueError(f'loft must be in [0, 90) deg, got {math.degrees(loft)!r} deg')
         self.params = params
@@ -60,15 +68,16 @@ class BallStation:
         # Fly once now, so a bad model name fails at configuration, not at the impact.
         fly(1.0, 0.1, 0.0, model=flight_model)
 
-    def reset(self):
+    def reset(self) -> None:
         """Tee up a new ball."""
         self.detector.reset()
 
     @property
-    def hit(self):
+    def hit(self) -> bool:
         return self.detector.hit
 
-    def check(self, t_prev, x_prev, x_new, period):
+    def check(self, t_prev: float, x_prev: ArrayLike, x_new: ArrayLike,
+              period: float) -> ShotEvent | None:
         """Return a :class:`ShotEvent` if the head met the ball in this step, else ``None``.
 
         The post-impact state is the impulse applied to the state interpolated at

@@ -13,14 +13,17 @@ tested equal to :func:`pendulum_sim.core.furuta.dynamics` (``test/test_batch.py`
 The 2x2 mass matrix is inverted in closed form: ``det = m11 m22 - m12^2 > 0``.
 """
 
+from collections.abc import Mapping, Sequence
 import math
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from pendulum_sim.core.furuta import VARIANTS
 
 
-def coefficients(p):
+def coefficients(p: Any) -> dict[str, Any]:
     """Constants of the right-hand side (floats, or arrays for a batch): pass as ``k``.
 
     Raises
@@ -37,7 +40,8 @@ def coefficients(p):
                 lagrange=p.variant == 'lagrange')
 
 
-def furuta_rhs_scalar(x0, x1, x2, x3, u, k):
+def furuta_rhs_scalar(x0: float, x1: float, x2: float, x3: float, u: float,
+                      k: Mapping[str, float]) -> tuple[float, float, float, float]:
     """``dx/dt`` of one pendulum as a 4-tuple of floats (``k`` from :func:`coefficients`)."""
     s1 = math.sin(x1)
     c1 = math.cos(x1)
@@ -58,7 +62,8 @@ def furuta_rhs_scalar(x0, x1, x2, x3, u, k):
     return x2, x3, (m22 * r0 - m12 * r1) / det, (m11 * r1 - m12 * r0) / det
 
 
-def furuta_rk4_scalar(x, u, dt, p, steps=1, k=None):
+def furuta_rk4_scalar(x: Sequence[float], u: float, dt: float, p: Any, steps: int = 1,
+                      k: Mapping[str, float] | None = None) -> tuple[float, float, float, float]:
     """``steps`` RK4 steps of length ``dt`` from state ``x`` (4 floats) at effort ``u``.
 
     Returns a tuple of 4 floats. ``k`` (:func:`coefficients`) may be passed to save its
@@ -82,7 +87,8 @@ def furuta_rk4_scalar(x, u, dt, p, steps=1, k=None):
     return x0, x1, x2, x3
 
 
-def furuta_dynamics_batch(x, u, p, out=None):
+def furuta_dynamics_batch(x: np.ndarray, u: ArrayLike, p: Any,
+                          out: np.ndarray | None = None) -> np.ndarray:
     """``dx/dt`` of ``N`` pendulums: ``x`` shape ``(N, 4)``, ``u`` shape ``(N,)`` or scalar.
 
     Fields of ``p`` may be floats or arrays of shape ``(N,)`` (a parameter spread).
@@ -109,7 +115,8 @@ def furuta_dynamics_batch(x, u, p, out=None):
     return out
 
 
-def furuta_rk4_batch(x, u, dt, p, steps=1):
+def furuta_rk4_batch(x: ArrayLike, u: ArrayLike, dt: float, p: Any,
+                     steps: int = 1) -> np.ndarray:
     """``steps`` RK4 steps of ``N`` pendulums (returns a new ``(N, 4)`` array)."""
     x = np.array(x, dtype=float)
     k1, k2, k3, k4 = (np.empty_like(x) for _ in range(4))

@@ -14,11 +14,16 @@ Conventions
 Nothing here imports rclpy.
 """
 
+from __future__ import annotations
+
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 import math
+from typing import Any
 
 import cv2
 import numpy as np
+from numpy.typing import ArrayLike
 
 #: Rotation world -> camera for a camera looking straight down (optical z = world -z) with the
 #: image x axis along world x; det = +1, so it is a proper rotation.
@@ -81,7 +86,7 @@ class PinholeCamera:
         self._texture = None
 
     @classmethod
-    def looking_at(cls, position, target, **kwargs):
+    def looking_at(cls, position: ArrayLike, target: ArrayLike, **kwargs: Any) -> PinholeCamera:
         """A camera at ``position`` [m] whose optical axis passes through ``target`` [m].
 
         The tilt is solved from the look-down pose: with d0 the viewing direction expressed in
@@ -96,28 +101,28 @@ class PinholeCamera:
     # -- geometry -------------------------------------------------------------------------------
 
     @property
-    def K(self):
+    def K(self) -> np.ndarray:
         """Intrinsic matrix, shape (3, 3)."""
         return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
 
     @property
-    def R(self):
+    def R(self) -> np.ndarray:
         """Rotation world -> camera, shape (3, 3)."""
         rx, _ = cv2.Rodrigues(np.array([self.tilt[0], 0.0, 0.0]))
         ry, _ = cv2.Rodrigues(np.array([0.0, self.tilt[1], 0.0]))
         return ry @ rx @ _LOOK_DOWN
 
     @property
-    def t(self):
+    def t(self) -> np.ndarray:
         """Translation world -> camera [m], shape (3,)."""
         return -self.R @ self.position
 
-    def to_camera(self, points_world):
+    def to_camera(self, points_world: ArrayLike) -> np.ndarray:
         """Points in the camera optical frame [m], shape (N, 3)."""
         p = np.atleast_2d(np.asarray(points_world, dtype=float))
         return p @ self.R.T + self.t
 
-    def project(self, points_world):
+    def project(self, points_world: ArrayLike) -> np.ndarray:
         """Project world points to pixels, with the lens distortion.
 
         Parameters
@@ -137,7 +142,7 @@ class PinholeCamera:
         uv, _ = cv2.projectPoints(p, rvec, self.t, self.K, self.dist)
         return uv.reshape(-1, 2)
 
-    def pixel_radius(self, points_world, radius):
+    def pixel_radius(self, points_world: ArrayLike, radius: float) -> np.ndarray:
         """Approximate image radius [px] of a sphere of ``radius`` [m] at each point.
 
         The pinhole scale f / depth; it ignores the slight ellipticity of off-axis spheres and the
@@ -146,7 +151,7 @@ class PinholeCamera:
         depth = self.to_camera(points_world)[:, 2]
         return 0.5 * (self.fx + self.fy) * radius / depth
 
-    def camera_info(self):
+    def camera_info(self) -> dict[str, Any]:
         """The ``sensor_msgs/CameraInfo`` fields of this camera as plain Python lists.
 
         Returns
@@ -171,7 +176,7 @@ class PinholeCamera:
 
     # -- rendering ------------------------------------------------------------------------------
 
-    def background(self):
+    def background(self) -> np.ndarray:
         """The static textured background, float32 (H, W), cached."""
         if self._texture is None:
             rng = np.random.default_rng(self.texture_seed)
@@ -188,7 +193,9 @@ class PinholeCamera:
             self._texture = self.background_level + self.background_contrast * tex
         return self._texture
 
-    def render(self, marker_world_xyz, rng, radius=0.01, occlusion=None, noise_sigma=None):
+    def render(self, marker_world_xyz: ArrayLike, rng: np.random.Generator, radius: float = 0.01,
+               occlusion: tuple[float, ...] | None = None,
+               noise_sigma: float | None = None) -> np.ndarray:
         """Render the tip marker(s) as bright anti-aliased discs in an 8-bit mono frame.
 
         Parameters
@@ -255,7 +262,8 @@ CAMERA_DEFAULTS = dict(width=640, height=480, fx=800.0, fy=800.0, cx=-1.0, cy=-1
 class FastRenderer:
     """Frames of a :class:`PinholeCamera` with a bank of pre-drawn noise (no rclpy)."""
 
-    def __init__(self, camera, rng, noise_sigma, bank=8):
+    def __init__(self, camera: PinholeCamera, rng: np.random.Generator, noise_sigma: float,
+                 bank: int = 8) -> None:
         self.camera = camera
         self.rng = rng
         self.sigma = float(noise_sigma)
@@ -266,7 +274,7 @@ class FastRenderer:
             self._bank.append(np.clip(np.rint(bg + noise), 0, 255).astype(np.uint8))
         self._bg = bg
 
-    def render(self, xyz, radius):
+    def render(self, xyz: ArrayLike, radius: float) -> np.ndarray:
         """One uint8 frame with the marker at ``xyz`` [m] (world); out of view: no marker."""
         cam = self.camera
         img = self._bank[int(self.rng.integers(len(self._bank)))].copy()
@@ -289,7 +297,7 @@ class FastRenderer:
         return img
 
 
-def camera_from_params(values):
+def camera_from_params(values: Mapping[str, Any]) -> PinholeCamera:
     """The :class:`PinholeCamera` of the camera node's parameters (a mapping; missing: defaults).
 
     Used by the node and by the orchestrator (which renders the calibration grid with the

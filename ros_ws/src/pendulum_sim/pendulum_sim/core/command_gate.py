@@ -22,6 +22,7 @@ node calls it under its lock.
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .hardware import validate_effort
 
@@ -106,7 +107,7 @@ class CommandGate:
         return self._pending is not None
 
     # -- commands ----------------------------------------------------------------
-    def offer(self, effort, answers_ns: int, now: float) -> Verdict:
+    def offer(self, effort: ArrayLike, answers_ns: int, now: float) -> Verdict:
         """Offer a command: check it, and keep it for the next tick if it is accepted.
 
         Parameters

@@ -13,11 +13,13 @@ that is over 2000 rad/s).
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from pendulum_sim.core.angles import wrap
 
 
-def crossing_fraction(theta_prev, theta_new, target=math.pi):
+def crossing_fraction(theta_prev: float, theta_new: float,
+                      target: float = math.pi) -> float | None:
     """Fraction of the step at which ``theta`` passes ``target`` (mod ``2 pi``), if it does.
 
     The interval is half-open: a sample exactly on ``target`` counts for the step that arrives
@@ -53,7 +55,7 @@ def crossing_fraction(theta_prev, theta_new, target=math.pi):
     return float(min(1.0, max(0.0, (k * two_pi + target - theta_prev) / d)))
 
 
-def interpolate_state(x_prev, x_new, fraction):
+def interpolate_state(x_prev: ArrayLike, x_new: ArrayLike, fraction: float) -> np.ndarray:
     """Linear interpolation of a state between two samples, angles along the short way.
 
     Parameters
@@ -96,24 +98,24 @@ class ContactDetector:
         State interpolated at the contact.
     """
 
-    def __init__(self, ball_position=0.0, window=0.5):
+    def __init__(self, ball_position: float = 0.0, window: float = 0.5) -> None:
         if not (math.isfinite(ball_position) and math.isfinite(window) and window > 0.0):
             raise ValueError('ball_position must be finite and window finite and > 0')
         self.ball_position = float(ball_position)
         self.window = float(window)
         self.reset()
 
-    def reset(self):
+    def reset(self) -> None:
         """Place a new ball: clear the hit."""
         self.hit = False
         self.fraction = None
         self.contact_state = None
 
-    def in_window(self, theta0):
+    def in_window(self, theta0: float) -> bool:
         """Whether a base angle is within the window of the ball (strictly, as in the paper)."""
         return abs(wrap(theta0 - self.ball_position)) < self.window
 
-    def check(self, x_prev, x_new):
+    def check(self, x_prev: ArrayLike, x_new: ArrayLike) -> bool:
         """Whether the head reaches the ball between two samples.
 
         Parameters

@@ -47,6 +47,7 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pendulum_common.core.spec import (
     Specified,
     document_fields,
@@ -61,7 +62,8 @@ ACTUATED = (0,)
 _RHO_AL = 2700.0  # density of aluminium 6061 [kg/m^3]
 
 
-def rod_properties(length, diameter, tip_mass=0.0, density=_RHO_AL):
+def rod_properties(length: float, diameter: float, tip_mass: float = 0.0,
+                   density: float = _RHO_AL) -> tuple[float, float, float, float]:
     """Mass properties of a solid round rod pinned at one end, with a point mass at the other.
 
     Parameters
@@ -137,7 +139,7 @@ class DoubleFurutaParams(Specified):
     g: float = positive(9.81, 'm/s^2', 'Gravity')
 
     @property
-    def n_inputs(self):
+    def n_inputs(self) -> int:
         """Number of inputs (the arm motor torque)."""
         return len(ACTUATED)
 
@@ -152,17 +154,17 @@ EQUILIBRIA = {
 }
 
 
-def default_initial_state():
+def default_initial_state() -> np.ndarray:
     """Both links hanging at rest (Down-Down), as the rig is at power-on."""
     return EQUILIBRIA['DD'].copy()
 
 
-def relative_angles(q):
+def relative_angles(q: ArrayLike) -> np.ndarray:
     """Joint-encoder angles ``[theta0, theta1, theta2 - theta1]`` from the absolute ones [rad]."""
     return np.array([q[0], q[1], q[2] - q[1]])
 
 
-def absolute_angles(q_rel):
+def absolute_angles(q_rel: ArrayLike) -> np.ndarray:
     """Inverse of :func:`relative_angles` [rad]."""
     return np.array([q_rel[0], q_rel[1], q_rel[2] + q_rel[1]])
 
@@ -207,7 +209,7 @@ def _christoffel_bias(M, dM, dq):
     return dq @ dM_dq - 0.5 * dM_dq @ dq
 
 
-def mass_matrix(q, p):
+def mass_matrix(q: ArrayLike, p: DoubleFurutaParams) -> np.ndarray:
     """Joint-space inertia ``M(q)`` (3x3, symmetric positive definite) [kg m^2].
 
     Parameters
@@ -223,19 +225,19 @@ def mass_matrix(q, p):
     return _mass_matrix_and_partials(q, p)[0]
 
 
-def coriolis(q, dq, p):
+def coriolis(q: ArrayLike, dq: ArrayLike, p: DoubleFurutaParams) -> np.ndarray:
     """Coriolis and centrifugal torques ``c(q, dq)`` (no friction) [N m]."""
     M, dM = _mass_matrix_and_partials(q, p)
     return _christoffel_bias(M, dM, np.asarray(dq, dtype=float))
 
 
-def friction(dq, p):
+def friction(dq: ArrayLike, p: DoubleFurutaParams) -> np.ndarray:
     """Viscous friction torques ``dR/dq'`` in the absolute coordinates [N m]."""
     rel = dq[2] - dq[1]
     return np.array([p.d0 * dq[0], p.d1 * dq[1] - p.d2 * rel, p.d2 * rel])
 
 
-def gravity(q, p):
+def gravity(q: ArrayLike, p: DoubleFurutaParams) -> np.ndarray:
     """Gravity torques ``G(q) = dU/dq`` [N m]."""
     return np.array([
         0.0,
@@ -244,13 +246,13 @@ def gravity(q, p):
     ])
 
 
-def bias(q, dq, p):
+def bias(q: ArrayLike, dq: ArrayLike, p: DoubleFurutaParams) -> np.ndarray:
     """Coriolis/centrifugal plus friction torques ``c(q, dq) + D(dq)`` [N m] (gravity apart)."""
     dq = np.asarray(dq, dtype=float)
     return coriolis(q, dq, p) + friction(dq, p)
 
 
-def dynamics(t, x, u, p):
+def dynamics(t: float, x: ArrayLike, u: ArrayLike, p: DoubleFurutaParams) -> np.ndarray:
     """State derivative of the plant.
 
     Parameters
@@ -275,20 +277,20 @@ def dynamics(t, x, u, p):
     return np.concatenate((dq, np.linalg.solve(M, rhs)))
 
 
-def potential_energy(q, p):
+def potential_energy(q: ArrayLike, p: DoubleFurutaParams) -> float:
     """Gravitational potential energy, zero with both links at pivot height [J]."""
     c1, c2 = math.cos(q[1]), math.cos(q[2])
     return p.g * (p.m1 * p.l1 * c1 + p.m2 * (p.L1 * c1 + p.l2 * c2))
 
 
-def total_energy(x, p):
+def total_energy(x: ArrayLike, p: DoubleFurutaParams) -> float:
     """Kinetic plus potential energy of arm and links [J]."""
     x = np.asarray(x, dtype=float)
     dq = x[3:]
     return float(0.5 * dq @ mass_matrix(x[:3], p) @ dq + potential_energy(x[:3], p))
 
 
-def pendulum_energy(x, p):
+def pendulum_energy(x: ArrayLike, p: DoubleFurutaParams) -> float:
     """Energy of the two links with the arm held still, inertias about their pivots [J].
 
     ``1/2 [theta1', theta2'] M[1:, 1:] [theta1', theta2']^T + U``, i.e. with
@@ -301,7 +303,7 @@ def pendulum_energy(x, p):
     return float(0.5 * w @ mass_matrix(x[:3], p)[1:, 1:] @ w + potential_energy(x[:3], p))
 
 
-def partial_energies(x, p):
+def partial_energies(x: ArrayLike, p: DoubleFurutaParams) -> tuple[float, float]:
     """The paper's link energies ``(U1, U2)`` for the energy-control transfers [J].
 
     ``U1 = 1/2 (J1 + m1 l1^2) theta1'^2 + m1 g l1 (1 + cos theta1)`` (link 1 alone, link 2
@@ -314,7 +316,7 @@ def partial_energies(x, p):
     return float(u1), float(u2)
 
 
-def joint_positions(q, p):
+def joint_positions(q: ArrayLike, p: DoubleFurutaParams) -> np.ndarray:
     """World positions of joint 1, joint 2 and the tip of link 2, shape (3, 3) [m]."""
     c0, s0 = math.cos(q[0]), math.sin(q[0])
     e_r = np.array([c0, s0, 0.0])
@@ -327,12 +329,12 @@ def joint_positions(q, p):
     return np.array([j1, j2, j2 + p.L2 * n2])
 
 
-def tip_position(q, p):
+def tip_position(q: ArrayLike, p: DoubleFurutaParams) -> np.ndarray:
     """Tip of link 2, world frame, z up [m]."""
     return joint_positions(q, p)[2]
 
 
-def linearize_at(x_eq, p):
+def linearize_at(x_eq: ArrayLike, p: DoubleFurutaParams) -> tuple[np.ndarray, np.ndarray]:
     """Linearisation ``(A, B)`` of :func:`dynamics` about an equilibrium at zero input.
 
     Closed form, exact at equilibria: ``A = [[0, I], [-M^-1 dG/dq, -M^-1 dD/dq']]``,

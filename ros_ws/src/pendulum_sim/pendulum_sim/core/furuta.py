@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pendulum_common.core.spec import (
     Specified,
     document_fields,
@@ -64,12 +65,12 @@ class FurutaParams(Specified):
         "Coriolis matrix: 'lagrange' (energy-consistent) or 'printed' (the paper's)"))
 
     @property
-    def n_inputs(self):
+    def n_inputs(self) -> int:
         """Number of inputs (the base motor torque)."""
         return 1
 
     @property
-    def pivot_inertia(self):
+    def pivot_inertia(self) -> float:
         """Pendulum inertia about its pivot, ``J1 + m1 l1^2`` [kg m^2]."""
         return self.J1 + self.m1 * self.l1**2
 
@@ -82,12 +83,12 @@ EQUILIBRIA = {
 }
 
 
-def default_initial_state():
+def default_initial_state() -> np.ndarray:
     """Hanging at rest at the ball's base angle, ``[0, pi, 0, 0]``."""
     return EQUILIBRIA['down'].copy()
 
 
-def mass_matrix(q, p):
+def mass_matrix(q: ArrayLike, p: FurutaParams) -> np.ndarray:
     """Joint-space inertia ``M(q)`` (2x2, symmetric positive definite) [kg m^2].
 
     Parameters
@@ -107,7 +108,7 @@ def mass_matrix(q, p):
     return np.array([[m11, m12], [m12, m22]])
 
 
-def coriolis_matrix(q, dq, p):
+def coriolis_matrix(q: ArrayLike, dq: ArrayLike, p: FurutaParams) -> np.ndarray:
     """Coriolis/centrifugal matrix ``C(q, dq)`` without friction [kg m^2/s].
 
     For ``variant='lagrange'`` it is built from Christoffel symbols, so ``dM/dt - 2C`` is
@@ -137,23 +138,23 @@ def coriolis_matrix(q, dq, p):
     return np.array([[a * dth1, c12], [-a * dth0, 0.0]])
 
 
-def friction(dq, p):
+def friction(dq: ArrayLike, p: FurutaParams) -> np.ndarray:
     """Viscous joint friction torques ``D dq`` [N m]."""
     return np.array([p.d0 * dq[0], p.d1 * dq[1]])
 
 
-def gravity(q, p):
+def gravity(q: ArrayLike, p: FurutaParams) -> np.ndarray:
     """Gravity torques ``G(q) = [0, -m1 l1 g sin theta1]`` [N m]."""
     return np.array([0.0, -p.m1 * p.l1 * p.g * math.sin(q[1])])
 
 
-def bias(q, dq, p):
+def bias(q: ArrayLike, dq: ArrayLike, p: FurutaParams) -> np.ndarray:
     """All non-inertial torques ``C dq + D dq + G`` [N m]."""
     dq = np.asarray(dq, dtype=float)
     return coriolis_matrix(q, dq, p) @ dq + friction(dq, p) + gravity(q, p)
 
 
-def dynamics(t, x, u, p):
+def dynamics(t: float, x: ArrayLike, u: ArrayLike, p: FurutaParams) -> np.ndarray:
     """State derivative of the plant.
 
     Parameters
@@ -178,7 +179,7 @@ def dynamics(t, x, u, p):
     return np.concatenate((dq, ddq))
 
 
-def pendulum_energy(x, p):
+def pendulum_energy(x: ArrayLike, p: FurutaParams) -> float:
     """Energy of the pendulum alone, the quantity the energy laws regulate [J].
 
     ``E = 1/2 (J1 + m1 l1^2) theta1'^2 + m1 g l1 cos theta1``: the paper's
@@ -199,12 +200,12 @@ def pendulum_energy(x, p):
     return 0.5 * p.pivot_inertia * x[3] ** 2 + p.m1 * p.g * p.l1 * math.cos(x[1])
 
 
-def pendulum_energy_at_speed(speed, p, theta1=np.pi):
+def pendulum_energy_at_speed(speed: float, p: FurutaParams, theta1: float = np.pi) -> float:
     """Pendulum energy at rate ``speed`` [rad/s] and angle ``theta1`` (bottom by default) [J]."""
     return 0.5 * p.pivot_inertia * speed**2 + p.m1 * p.g * p.l1 * math.cos(theta1)
 
 
-def total_energy(x, p):
+def total_energy(x: ArrayLike, p: FurutaParams) -> float:
     """Kinetic plus potential energy of arm and pendulum (potential zero at pivot height) [J]."""
     x = np.asarray(x, dtype=float)
     dq = x[2:]
@@ -212,7 +213,7 @@ def total_energy(x, p):
     return float(kinetic + p.m1 * p.g * p.l1 * math.cos(x[1]))
 
 
-def head_position(q, p):
+def head_position(q: ArrayLike, p: FurutaParams) -> np.ndarray:
     """Club-head position (distance ``L1`` along the pendulum), world frame, z up [m].
 
     Parameters
@@ -234,7 +235,7 @@ def head_position(q, p):
     ])
 
 
-def head_jacobian(q, p):
+def head_jacobian(q: ArrayLike, p: FurutaParams) -> np.ndarray:
     """``d head_position / dq`` (3x2) [m/rad]."""
     c0, s0 = math.cos(q[0]), math.sin(q[0])
     c1, s1 = math.cos(q[1]), math.sin(q[1])
@@ -245,18 +246,19 @@ def head_jacobian(q, p):
     ])
 
 
-def head_velocity(x, p):
+def head_velocity(x: ArrayLike, p: FurutaParams) -> np.ndarray:
     """Club-head velocity, world frame [m/s]."""
     x = np.asarray(x, dtype=float)
     return head_jacobian(x[:2], p) @ x[2:]
 
 
-def head_speed(x, p):
+def head_speed(x: ArrayLike, p: FurutaParams) -> float:
     """Club-head speed [m/s]."""
     return float(np.linalg.norm(head_velocity(x, p)))
 
 
-def linearize_at(x_eq, p, u_eq=0.0):
+def linearize_at(x_eq: ArrayLike, p: FurutaParams,
+                 u_eq: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """Linearisation ``(A, B)`` of :func:`dynamics` about ``(x_eq, u_eq)``.
 
     Parameters

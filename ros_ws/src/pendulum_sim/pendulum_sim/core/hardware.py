@@ -10,10 +10,14 @@ parameters the controller is tuned for).
 
 import abc
 from collections import deque
+from collections.abc import Mapping
 import dataclasses
 import math
+from types import ModuleType
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pendulum_common.core.spec import Specified, document_fields, field_spec, non_negative
 
 from .batch import coefficients, furuta_rk4_scalar
@@ -72,7 +76,7 @@ def _finite(v):
     return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
-def validate_effort(effort, n_inputs):
+def validate_effort(effort: ArrayLike, n_inputs: int) -> np.ndarray:
     """Check a commanded effort vector; return it as a float array.
 
     Raises
@@ -101,11 +105,11 @@ class HardwareInterface(abc.ABC):
     max_effort: float
 
     @abc.abstractmethod
-    def read(self):
+    def read(self) -> JointReading:
         """Return the latest :class:`JointReading`."""
 
     @abc.abstractmethod
-    def write(self, effort):
+    def write(self, effort: ArrayLike) -> np.ndarray:
         """Set the actuated joints' effort [N m]; saturated at ``max_effort``.
 
         Returns the effort actually applied. Raises ValueError for a command
@@ -113,15 +117,15 @@ class HardwareInterface(abc.ABC):
         """
 
     @abc.abstractmethod
-    def stop(self):
+    def stop(self) -> None:
         """Zero the effort at once (watchdog, e-stop, shutdown)."""
 
     @abc.abstractmethod
-    def reset(self, position=None, velocity=None):
+    def reset(self, position: ArrayLike | None = None, velocity: ArrayLike | None = None) -> None:
         """Bring the rig to a given state (in simulation: instantly)."""
 
     @property
-    def n_inputs(self):
+    def n_inputs(self) -> int:
         return len(self.actuated)
 
 
@@ -145,8 +149,9 @@ class SimulatedPlant(HardwareInterface):
         RK4 steps per period.
     """
 
-    def __init__(self, model, params, period, max_effort, imperfections=None, x0=None,
-                 substeps=1):
+    def __init__(self, model: ModuleType, params: Any, period: float, max_effort: float,
+                 imperfections: Imperfections | None = None, x0: ArrayLike | None = None,
+                 substeps: int = 1) -> None:
         if not (_finite(period) and period > 0):
             raise ValueError(f'period must be a finite number > 0 s, got {period!r}')
         if not (_finite(max_effort) and max_effort > 0):
@@ -185,10 +190,10 @@ class SimulatedPlant(HardwareInterface):
         return dataclasses.replace(params, **changes)
 
     # -- the hardware interface -------------------------------------------
-    def read(self):
+    def read(self) -> JointReading:
         return self._reading
 
-    def write(self, effort):
+    def write(self, effort: ArrayLike) -> np.ndarray:
         u = validate_effort(effort, self.n_inputs)
         u = np.clip(u, -self.max_effort, self.max_effort)
         if (self.imperfections.command_drop_probability > 0.0
@@ -198,12 +203,12 @@ class SimulatedPlant(HardwareInterface):
         self._commanded = u
         return u.copy()
 
-    def stop(self):
+    def stop(self) -> None:
         self._commanded = np.zeros(self.n_inputs)
         self._pipeline.clear()
         self._pipeline.extend(np.zeros(self.n_inputs) for _ in range(self._delay_ticks))
 
-    def reset(self, position=None, velocity=None):
+    def reset(self, position: ArrayLike | None = None, velocity: ArrayLike | None = None) -> None:
         x = np.asarray(self.model.default_initial_state(), dtype=float).copy()
         if position is not None and len(position):
             x[:self._n] = _checked_vector('position', position, self._n)
@@ -220,7 +225,7 @@ class SimulatedPlant(HardwareInterface):
         self._reading = self._measure()
 
     # -- simulation ----------------------------------------------------------
-    def advance(self):
+    def advance(self) -> JointReading:
         """Integrate one period with the effort in force; return the new reading."""
         self._pipeline.append(self._commanded)
         self._applied = self._pipeline.popleft()
@@ -240,13 +245,13 @@ class SimulatedPlant(HardwareInterface):
         self._reading = self._measure()
         return self._reading
 
-    def set_state(self, x):
+    def set_state(self, x: ArrayLike) -> None:
         """Overwrite the true state (an impact's velocity jump)."""
         self.x = np.asarray(x, dtype=float).copy()
         self._reading = self._measure()
 
     @property
-    def applied_effort(self):
+    def applied_effort(self) -> np.ndarray:
         """Effort on every joint in the last step [N m] (zeros on passive joints)."""
         effort = np.zeros(self._n)
         effort[list(self.actuated)] = self._applied
@@ -276,6 +281,7 @@ def _checked_vector(name, values, n):
     return arr
 
 
-def build_plant(model, parameter_set='', overrides=None, **kwargs):
+def build_plant(model: ModuleType, parameter_set: str = '',
+                overrides: Mapping[str, Any] | None = None, **kwargs: Any) -> SimulatedPlant:
     """A :class:`SimulatedPlant` for a model module with a named parameter set."""
     return SimulatedPlant(model, make_params(model, parameter_set, overrides), **kwargs)

@@ -49,8 +49,11 @@ A finite ``friction`` coefficient caps the tangential impulse at ``mu`` times th
 
 from dataclasses import dataclass, replace
 import math
+from types import ModuleType
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from pendulum_sim.core import furuta
 from pendulum_sim.core.ball import Ball
@@ -60,7 +63,7 @@ PENNER_COR = (0.86, 0.0029)  # e = a - b * v_n [-, s/m]
 HEAD_MODES = ('pinned', 'free')
 
 
-def penner_cor(normal_speed):
+def penner_cor(normal_speed: float) -> float:
     """Penner's (2001) speed-dependent coefficient of restitution, clipped to [0, 1].
 
     Parameters
@@ -129,12 +132,13 @@ class ImpactResult:
     ball_energy: float
 
     @property
-    def energy_lost(self):
+    def energy_lost(self) -> float:
         """Energy dissipated by the collision [J] (>= 0 for a physical impact)."""
         return self.kinetic_energy_pre - self.kinetic_energy_post - self.ball_energy
 
 
-def contact_frame(q, dq, p, loft=DEFAULT_LOFT, kinematics=furuta):
+def contact_frame(q: ArrayLike, dq: ArrayLike, p: Any, loft: float = DEFAULT_LOFT,
+                  kinematics: ModuleType = furuta) -> np.ndarray:
     """Face normal and in-face directions of the head at ``q``, swinging with rates ``dq``.
 
     Parameters
@@ -171,8 +175,9 @@ def _pivot(q, p, kinematics):
     return kinematics.head_position(q, replace(p, L1=1e-9 * p.L1))
 
 
-def apply_impact(x_pre, model, ball=None, loft=DEFAULT_LOFT, cor=None, head='pinned',
-                 friction=None, kinematics=furuta):
+def apply_impact(x_pre: ArrayLike, model: Any, ball: Ball | None = None,
+                 loft: float = DEFAULT_LOFT, cor: float | None = None, head: str = 'pinned',
+                 friction: float | None = None, kinematics: ModuleType = furuta) -> ImpactResult:
     """Jump the pendulum state across the head-ball impact and launch the ball.
 
     Parameters

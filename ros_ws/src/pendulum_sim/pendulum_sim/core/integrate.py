@@ -7,10 +7,15 @@ its local error on the models of this package is far below encoder
 resolution, and it is deterministic (bit-identical on reruns).
 """
 
+from collections.abc import Callable
+from typing import Any
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 
-def rk4_step(f, t, x, u, dt, params):
+def rk4_step(f: Callable[[float, np.ndarray, np.ndarray, Any], ArrayLike], t: float,
+             x: np.ndarray, u: np.ndarray, dt: float, params: Any) -> np.ndarray:
     """Advance ``x`` by one step of length ``dt`` with the input held at ``u``.
 
     Parameters
@@ -40,7 +45,10 @@ def rk4_step(f, t, x, u, dt, params):
     return x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
-def simulate(f, x0, params, dt, steps, controller=None, substeps=1):
+def simulate(f: Callable[[float, np.ndarray, np.ndarray, Any], ArrayLike], x0: ArrayLike,
+             params: Any, dt: float, steps: int,
+             controller: Callable[[float, np.ndarray], ArrayLike] | None = None,
+             substeps: int = 1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Integrate ``steps`` periods of length ``dt`` from ``x0``.
 
     Parameters

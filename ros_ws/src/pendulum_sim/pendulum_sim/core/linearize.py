@@ -1,9 +1,15 @@
 """Numerical linearisation of ``f(t, x, u, params)`` about an operating point."""
 
+from collections.abc import Callable
+from typing import Any
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 
-def linearize(f, x0, u0, params, t=0.0, eps=1e-6):
+def linearize(f: Callable[[float, np.ndarray, np.ndarray, Any], ArrayLike], x0: ArrayLike,
+              u0: ArrayLike, params: Any, t: float = 0.0,
+              eps: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
     """Jacobians ``A = df/dx`` and ``B = df/du`` by central differences.
 
     Parameters

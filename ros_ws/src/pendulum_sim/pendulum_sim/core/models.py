@@ -6,8 +6,11 @@ a frozen parameter dataclass with ``from_dict``/``n_inputs``, ``PARAMETER_SETS``
 ``pendulum_energy``, ``EQUILIBRIA`` and ``default_initial_state()``.
 """
 
+from collections.abc import Mapping
 import dataclasses
 import importlib
+from types import ModuleType
+from typing import Any
 
 MODEL_MODULES = {
     'furuta': 'pendulum_sim.core.furuta',
@@ -16,7 +19,7 @@ MODEL_MODULES = {
 }
 
 
-def load_model(name):
+def load_model(name: str) -> ModuleType:
     """The model module registered under ``name``.
 
     Raises
@@ -32,12 +35,13 @@ def load_model(name):
         ) from None
 
 
-def params_class(module):
+def params_class(module: ModuleType) -> type:
     """The parameter dataclass of a model module (the one in its ``PARAMETER_SETS``)."""
     return type(next(iter(module.PARAMETER_SETS.values())))
 
 
-def make_params(module, parameter_set='', overrides=None):
+def make_params(module: ModuleType, parameter_set: str = '',
+                overrides: Mapping[str, Any] | None = None) -> Any:
     """Parameters of a named set with some fields overridden, validated.
 
     Parameters

@@ -48,6 +48,7 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pendulum_common.core.spec import (
     Specified,
     document_fields,
@@ -142,7 +143,7 @@ class SphericalScaraParams(Specified):
     g: float = positive(9.81, 'm/s^2', 'Gravity')
 
     @property
-    def n_inputs(self):
+    def n_inputs(self) -> int:
         """Number of inputs (the shoulder and elbow torques)."""
         return len(ACTUATED)
 
@@ -162,7 +163,7 @@ EQUILIBRIA = {
 }
 
 
-def default_initial_state():
+def default_initial_state() -> np.ndarray:
     """Upright at rest with a small tilt (0.02 rad, -0.01 rad): the rod placed by hand."""
     x = EQUILIBRIA['upright'].copy()
     x[2] += 0.02
@@ -170,7 +171,7 @@ def default_initial_state():
     return x
 
 
-def dh_transform(a, d, alpha, theta):
+def dh_transform(a: float, d: float, alpha: float, theta: float) -> np.ndarray:
     """Homogeneous transform of one standard DH row, ``Rz(theta) Tz(d) Tx(a) Rx(alpha)``."""
     ct, st = math.cos(theta), math.sin(theta)
     ca, sa = math.cos(alpha), math.sin(alpha)
@@ -182,7 +183,7 @@ def dh_transform(a, d, alpha, theta):
     ])
 
 
-def forward_kinematics(q, p):
+def forward_kinematics(q: ArrayLike, p: SphericalScaraParams) -> np.ndarray:
     """Frames ``T_0^i`` (i = 1..4) of the DH chain, shape (4, 4, 4).
 
     ``T[3][:3, 3]`` is the pendulum top, ``T[3][:3, 0]`` the pendulum direction ``n``.
@@ -196,14 +197,14 @@ def forward_kinematics(q, p):
     return out
 
 
-def pendulum_pivot(q, p):
+def pendulum_pivot(q: ArrayLike, p: SphericalScaraParams) -> np.ndarray:
     """The Cardan joint at the end of link 2, world frame [m]."""
     phi = q[0] + q[1]
     return np.array([p.a1 * math.cos(q[0]) + p.a2 * math.cos(phi),
                      p.a1 * math.sin(q[0]) + p.a2 * math.sin(phi), 0.0])
 
 
-def pendulum_direction(q):
+def pendulum_direction(q: ArrayLike) -> np.ndarray:
     """Unit vector from the pendulum pivot to its top, world frame."""
     phi = q[0] + q[1]
     c3, s3, c4, s4 = math.cos(q[2]), math.sin(q[2]), math.cos(q[3]), math.sin(q[3])
@@ -211,19 +212,19 @@ def pendulum_direction(q):
     return np.array([c3 * c4 * cp - s4 * sp, c3 * c4 * sp + s4 * cp, s3 * c4])
 
 
-def tip_position(q, p):
+def tip_position(q: ArrayLike, p: SphericalScaraParams) -> np.ndarray:
     """Top of the pendulum (the camera's marker), world frame, z up [m]."""
     return pendulum_pivot(q, p) + p.l * pendulum_direction(q)
 
 
-def outputs(x, p):
+def outputs(x: ArrayLike, p: SphericalScaraParams) -> np.ndarray:
     """Measurements of eq. (3): ``[theta1, theta2, x_t, y_t]`` (rad, rad, m, m)."""
     x = np.asarray(x, dtype=float)
     tip = tip_position(x[:4], p)
     return np.array([x[0], x[1], tip[0], tip[1]])
 
 
-def output_matrix(p):
+def output_matrix(p: SphericalScaraParams) -> np.ndarray:
     """Linearised eq. (3) at the upright point: ``y - y0 = C [x; x']``, shape (4, 8).
 
     Derived: ``x_t = -a2 x1 - a2 x2 - l x4``, ``y_t = a1 x1 - l x3`` (see ``docs/models.md``
@@ -298,7 +299,7 @@ def _christoffel_bias(M, dM, dq):
     return dq @ dM_dq - 0.5 * dM_dq @ dq
 
 
-def mass_matrix(q, p):
+def mass_matrix(q: ArrayLike, p: SphericalScaraParams) -> np.ndarray:
     """Joint-space inertia ``M(theta)`` (4x4, symmetric positive definite) [kg m^2].
 
     Parameters
@@ -314,13 +315,13 @@ def mass_matrix(q, p):
     return _mass_matrix_and_partials(q, p)[0]
 
 
-def coriolis(q, dq, p):
+def coriolis(q: ArrayLike, dq: ArrayLike, p: SphericalScaraParams) -> np.ndarray:
     """Coriolis and centrifugal torques ``C(theta, theta')`` of eq. (1) [N m]."""
     M, dM = _mass_matrix_and_partials(q, p)
     return _christoffel_bias(M, dM, np.asarray(dq, dtype=float))
 
 
-def friction(dq, p):
+def friction(dq: ArrayLike, p: SphericalScaraParams) -> np.ndarray:
     """Joint friction ``V theta' + F(theta')``: viscous everywhere, smoothed Coulomb in the SCARA.
 
     The ``tanh`` replaces ``sign`` so that the right-hand side stays smooth for the
@@ -334,20 +335,20 @@ def friction(dq, p):
     ])
 
 
-def gravity(q, p):
+def gravity(q: ArrayLike, p: SphericalScaraParams) -> np.ndarray:
     """Gravity torques ``G(theta) = dU/dtheta``, ``U = mp g lp sin theta3 cos theta4`` [N m]."""
     w = p.mp * p.g * p.lp
     return np.array([0.0, 0.0, w * math.cos(q[2]) * math.cos(q[3]),
                      -w * math.sin(q[2]) * math.sin(q[3])])
 
 
-def bias(q, dq, p):
+def bias(q: ArrayLike, dq: ArrayLike, p: SphericalScaraParams) -> np.ndarray:
     """Coriolis/centrifugal plus friction torques ``C + V theta' + F`` [N m] (gravity apart)."""
     dq = np.asarray(dq, dtype=float)
     return coriolis(q, dq, p) + friction(dq, p)
 
 
-def dynamics(t, x, u, p):
+def dynamics(t: float, x: ArrayLike, u: ArrayLike, p: SphericalScaraParams) -> np.ndarray:
     """State derivative of the plant, eq. (1).
 
     Parameters
@@ -373,19 +374,19 @@ def dynamics(t, x, u, p):
     return np.concatenate((dq, np.linalg.solve(M, rhs)))
 
 
-def potential_energy(q, p):
+def potential_energy(q: ArrayLike, p: SphericalScaraParams) -> float:
     """Gravitational potential energy, zero with the pendulum's centre at pivot height [J]."""
     return p.mp * p.g * p.lp * math.sin(q[2]) * math.cos(q[3])
 
 
-def total_energy(x, p):
+def total_energy(x: ArrayLike, p: SphericalScaraParams) -> float:
     """Kinetic plus potential energy of arm and pendulum [J]."""
     x = np.asarray(x, dtype=float)
     dq = x[4:]
     return float(0.5 * dq @ mass_matrix(x[:4], p) @ dq + potential_energy(x[:4], p))
 
 
-def pendulum_energy(x, p):
+def pendulum_energy(x: ArrayLike, p: SphericalScaraParams) -> float:
     """Energy of the pendulum with the arm held still, inertia about its bottom [J].
 
     ``1/2 [theta3', theta4'] M[2:, 2:] [theta3', theta4']^T + mp g lp n_z``: the block of ``M``
@@ -397,7 +398,8 @@ def pendulum_energy(x, p):
     return float(0.5 * w @ mass_matrix(x[:4], p)[2:, 2:] @ w + potential_energy(x[:4], p))
 
 
-def linearized_matrices(p, q0=THETA0):
+def linearized_matrices(p: SphericalScaraParams,
+                        q0: ArrayLike = THETA0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(M0, V0, G0)`` of eq. (2): inertia, viscous friction and gravity stiffness at ``q0``.
 
     ``G0 = dG/dtheta``; the Coulomb friction is left out (its smoothed slope at zero velocity,
@@ -414,7 +416,7 @@ def linearized_matrices(p, q0=THETA0):
     return mass_matrix(q0, p), V0, G0
 
 
-def linearize_at(x_eq, p):
+def linearize_at(x_eq: ArrayLike, p: SphericalScaraParams) -> tuple[np.ndarray, np.ndarray]:
     """Linearisation ``(A, B)`` about an equilibrium at zero input, in the form of eq. (2).
 
     ``A = [[0, I], [-M0^-1 G0, -M0^-1 V0]]``, ``B = [0; M0^-1 [I2; 0]]``.
