@@ -1,5 +1,7 @@
 """Exceptions of the bag tools, each rendered by the CLI as one line."""
 
+import os
+
 
 class BagError(Exception):
     """A problem with a bag file or a request about it, for the user to read.
@@ -12,7 +14,7 @@ class BagError(Exception):
         What went wrong, in one line.
     """
 
-    def __init__(self, path, message):
+    def __init__(self, path: str | os.PathLike | None, message: str) -> None:
         super().__init__(f'{path}: {message}' if path else message)
         self.path = path
         self.message = message
@@ -21,7 +23,7 @@ class BagError(Exception):
 class NotMcapError(BagError):
     """The file does not start with the MCAP magic bytes."""
 
-    def __init__(self, path):
+    def __init__(self, path: str | os.PathLike) -> None:
         super().__init__(path, 'not an MCAP file')
 
 

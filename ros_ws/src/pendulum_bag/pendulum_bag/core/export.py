@@ -1,7 +1,11 @@
 """Export a recording to CSV, one file per topic, fields flattened to columns."""
 
+from collections.abc import Iterable
 import csv
 import math
+import os
+from pathlib import Path
+from typing import Any
 
 from .errors import BagError
 from .paths import confined_path, topic_file_name
@@ -23,7 +27,7 @@ def _fields(value):
     return list(type(value).__slots__)
 
 
-def flatten(value, prefix=''):
+def flatten(value: Any, prefix: str = '') -> dict[str, Any]:
     """Flatten a decoded message into ``{column: scalar}``.
 
     Nested messages join with ``.``; array elements get their index (``position.0``);
@@ -64,7 +68,8 @@ def _cell(value):
     return value
 
 
-def export_csv(path, out_dir, topics=None):
+def export_csv(path: str | os.PathLike, out_dir: str | os.PathLike,
+               topics: Iterable[str] | None = None) -> dict[str, tuple[Path, int]]:
     """Write ``<out_dir>/<topic>.csv`` for every (selected) topic.
 
     Two passes over the file: the first collects the columns of every topic (array lengths

@@ -2,6 +2,7 @@
 
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
+import os
 
 from .reader import BagReader
 from .writer import LOSS_METADATA
@@ -35,7 +36,7 @@ class TopicInfo:
     lost: int | None = None
 
     @property
-    def rate_hz(self):
+    def rate_hz(self) -> float | None:
         """Mean message rate over the topic's own span (``None`` below two messages)."""
         if self.count < 2 or self.last_ns == self.first_ns:
             return None
@@ -70,20 +71,20 @@ class BagInfo:
     chunk_count: int = 0
 
     @property
-    def lost(self):
+    def lost(self) -> int | None:
         """Messages lost before the recorder, over every topic (``None`` if not counted)."""
         counted = [t.lost for t in self.topics.values() if t.lost is not None]
         return sum(counted) if counted else None
 
     @property
-    def duration_s(self):
+    def duration_s(self) -> float:
         """Span from the first to the last log time, seconds."""
         if self.start_ns is None:
             return 0.0
         return (self.end_ns - self.start_ns) * 1e-9
 
 
-def bag_info(path):
+def bag_info(path: str | os.PathLike) -> BagInfo:
     """Gather :class:`BagInfo` by reading every message record (no decoding).
 
     Parameters
@@ -137,7 +138,7 @@ def _stamp(ns):
     return f'{when.isoformat(timespec="microseconds")} ({ns / 1e9:.9f})'
 
 
-def format_info(info):
+def format_info(info: BagInfo) -> str:
     """Render :class:`BagInfo` as text in the spirit of ``ros2 bag info``.
 
     Parameters

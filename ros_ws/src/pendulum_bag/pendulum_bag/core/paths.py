@@ -1,5 +1,6 @@
 """Output paths derived from topic names, confined to the directory the user chose."""
 
+import os
 from pathlib import Path
 import re
 
@@ -8,7 +9,7 @@ from .errors import BagError
 _SAFE = re.compile(r'^[A-Za-z0-9_]+$')
 
 
-def topic_file_name(topic, suffix):
+def topic_file_name(topic: str, suffix: str) -> str:
     """A file name for a topic: ``/a/b`` -> ``a__b<suffix>``.
 
     Parameters
@@ -35,7 +36,7 @@ def topic_file_name(topic, suffix):
     return '__'.join(tokens) + suffix
 
 
-def confined_path(out_dir, file_name):
+def confined_path(out_dir: str | os.PathLike, file_name: str) -> Path:
     """Join ``out_dir`` and ``file_name``, refusing anything that resolves outside ``out_dir``.
 
     Parameters

@@ -5,6 +5,11 @@ start of the recording, one line per joint name. The experiment-specific figures
 are drawn elsewhere; this is the quick look at any recording.
 """
 
+from collections.abc import Iterable
+import os
+from pathlib import Path
+from typing import Any
+
 from pendulum_common.core.stamps import to_nanoseconds
 
 from .errors import BagError
@@ -14,7 +19,8 @@ from .reader import BagReader
 JOINT_STATE = 'sensor_msgs/msg/JointState'
 
 
-def joint_state_series(path, topics=None):
+def joint_state_series(path: str | os.PathLike,
+                       topics: Iterable[str] | None = None) -> dict[str, dict[str, Any]]:
     """Collect positions and velocities per joint from the JointState topics of a recording.
 
     Parameters
@@ -57,7 +63,8 @@ def joint_state_series(path, topics=None):
     return series
 
 
-def plot_joint_states(path, out_dir, topics=None, dpi=120):
+def plot_joint_states(path: str | os.PathLike, out_dir: str | os.PathLike,
+                      topics: Iterable[str] | None = None, dpi: int = 120) -> list[Path]:
     """Write ``<out_dir>/<topic>.png`` for every JointState topic.
 
     Parameters

@@ -7,6 +7,9 @@ infinite being ``sec: 9223372036, nsec: 854775807``. A profile here is a dict wi
 ``QoSProfile`` to and from it, so this module stays free of rclpy.
 """
 
+from collections.abc import Mapping, Sequence
+from typing import Any
+
 import yaml
 
 INFINITE_NS = 9223372036854775807  # RMW_DURATION_INFINITE: 9223372036 s + 854775807 ns
@@ -42,7 +45,7 @@ def _duration_ns(value):
     return ns
 
 
-def normalize_profile(profile):
+def normalize_profile(profile: Mapping[str, Any]) -> dict[str, Any]:
     """Complete and check a QoS profile dict.
 
     Parameters
@@ -81,7 +84,7 @@ def _duration_yaml(ns, indent):
     return f'{indent}  sec: {sec}\n{indent}  nsec: {nsec}\n'
 
 
-def profiles_to_yaml(profiles):
+def profiles_to_yaml(profiles: Sequence[Mapping[str, Any]]) -> str:
     """The ``offered_qos_profiles`` YAML text of a list of profiles, laid out as rosbag2 does.
 
     Parameters
@@ -121,7 +124,7 @@ _LEGACY_NUMBERS = {  # rosbag2 before Iron wrote the rmw enum values as integers
 }
 
 
-def profiles_from_yaml(text):
+def profiles_from_yaml(text: str) -> list[dict[str, Any]]:
     """Parse ``offered_qos_profiles`` (either the name or the older integer spelling).
 
     Parameters
@@ -163,7 +166,7 @@ def profiles_from_yaml(text):
     return result
 
 
-def merge_offered(profiles, depth=10):
+def merge_offered(profiles: Sequence[Mapping[str, Any]], depth: int = 10) -> dict[str, Any]:
     """A profile compatible with all the given offers, the way rosbag2 adapts its requests.
 
     Reliable only if every offer is reliable, transient-local only if every offer is, so that
@@ -202,7 +205,8 @@ def merge_offered(profiles, depth=10):
     return result
 
 
-def replay_profile(profiles, default_depth=10):
+def replay_profile(profiles: Sequence[Mapping[str, Any]],
+                   default_depth: int = 10) -> dict[str, Any]:
     """The publisher profile for replaying a topic recorded with these offers.
 
     Offering reliable and transient-local is compatible with every subscriber, so the player

@@ -6,13 +6,16 @@ Decoding uses ``mcap_ros2``'s dynamic decoder, which builds plain objects from t
 nothing from a file is ever executed or unpickled.
 """
 
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 import os
 from pathlib import Path
+from typing import Any
 
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap.records import Channel, Schema
+from mcap.summary import Summary
 
 from .errors import BagError, CorruptBagError, NotMcapError
 
@@ -47,7 +50,7 @@ class BagMessage:
     schema: Schema | None
 
 
-def check_mcap(path):
+def check_mcap(path: str | os.PathLike) -> None:
     """Check that ``path`` is a readable file starting with the MCAP magic.
 
     Parameters
@@ -87,12 +90,12 @@ def _corrupt(path, exc):
 class Ros2Decoder:
     """Decode CDR bytes with ``mcap_ros2``, one decoder per schema text (cached)."""
 
-    def __init__(self):
+    def __init__(self) -> None:
         from mcap_ros2._dynamic import generate_dynamic  # imported lazily: optional for raw use
         self._generate = generate_dynamic
         self._cache = {}
 
-    def decode(self, schema, data):
+    def decode(self, schema: Schema, data: bytes) -> Any:
         """Decode ``data`` according to ``schema`` (``ros2msg`` encoding).
 
         Parameters
@@ -143,13 +146,13 @@ class BagReader:
         If the file is missing or not MCAP.
     """
 
-    def __init__(self, path):
+    def __init__(self, path: str | os.PathLike) -> None:
         self.path = Path(path)
         check_mcap(self.path)
         self._summary = None
         self._summary_loaded = False
 
-    def summary(self):
+    def summary(self) -> Summary | None:
         """The file's summary section, or ``None`` if it has none (a crashed recording).
 
         Raises
@@ -168,7 +171,7 @@ class BagReader:
             self._summary_loaded = True
         return self._summary
 
-    def header_profile(self):
+    def header_profile(self) -> str:
         """The header's profile (``'ros2'`` for rosbag2 files)."""
         try:
             with open(self.path, 'rb') as f:
@@ -176,7 +179,7 @@ class BagReader:
         except Exception as exc:
             raise _corrupt(self.path, exc) from None
 
-    def metadata(self, name):
+    def metadata(self, name: str) -> dict[str, str] | None:
         """The key-value data of the metadata records called ``name``, merged in file order.
 
         Returns
@@ -196,7 +199,9 @@ class BagReader:
             raise _corrupt(self.path, exc) from None
         return merged
 
-    def messages(self, topics=None, start_time_ns=None, end_time_ns=None, log_time_order=True):
+    def messages(self, topics: Iterable[str] | None = None, start_time_ns: int | None = None,
+                 end_time_ns: int | None = None,
+                 log_time_order: bool = True) -> Iterator[BagMessage]:
         """Iterate the recorded messages.
 
         Parameters
@@ -243,7 +248,8 @@ class BagReader:
         except Exception as exc:  # every mcap/zstd/struct failure means a damaged file
             raise _corrupt(self.path, exc) from None
 
-    def decoded(self, topics=None, **kwargs):
+    def decoded(self, topics: Iterable[str] | None = None,
+                **kwargs: Any) -> Iterator[tuple[BagMessage, Any]]:
         """Iterate ``(BagMessage, decoded)`` pairs, decoding with :class:`Ros2Decoder`.
 
         Parameters
@@ -265,6 +271,6 @@ class BagReader:
             yield msg, value
 
 
-def file_size(path):
+def file_size(path: str | os.PathLike) -> int:
     """Size of ``path`` in bytes."""
     return os.path.getsize(path)

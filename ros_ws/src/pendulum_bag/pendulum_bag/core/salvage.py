@@ -7,6 +7,7 @@ metadata, into a new valid file.
 """
 
 from dataclasses import dataclass
+import os
 from pathlib import Path
 
 from mcap.records import Channel, Footer, Message, Schema
@@ -41,7 +42,8 @@ class SalvageResult:
     output: str
 
 
-def salvage(path, output, compression='zstd', overwrite=False):
+def salvage(path: str | os.PathLike, output: str | os.PathLike, compression: str = 'zstd',
+            overwrite: bool = False) -> SalvageResult:
     """Rewrite every readable message of ``path`` into a new file ``output``.
 
     Parameters

@@ -11,6 +11,7 @@ package's Python module was installed under (a colcon workspace that was sourced
 ``pendulum_msgs`` as for ``std_msgs``.
 """
 
+from collections.abc import Iterable
 import importlib.util
 import json
 import os
@@ -30,7 +31,7 @@ _FIELD_TYPE = re.compile(r'^\s*([A-Za-z0-9_/]+)(?:\[[^\]]*\])?\s+')
 _TYPE_NAME = re.compile(r'^([A-Za-z][A-Za-z0-9_]*)/(?:msg/)?([A-Za-z][A-Za-z0-9_]*)$')
 
 
-def split_type_name(type_name):
+def split_type_name(type_name: str) -> tuple[str, str]:
     """Split ``pkg/msg/Type`` (or ``pkg/Type``) into package and type.
 
     Parameters
@@ -54,7 +55,7 @@ def split_type_name(type_name):
     return match.group(1), match.group(2)
 
 
-def search_prefixes():
+def search_prefixes() -> list[Path]:
     """The install prefixes searched for interface definitions, in order, without duplicates.
 
     Returns
@@ -85,7 +86,8 @@ def _module_prefix(package):
     return location.parents[3] if len(location.parents) > 3 else None
 
 
-def find_interface_file(type_name, suffix='.msg', prefixes=None):
+def find_interface_file(type_name: str, suffix: str = '.msg',
+                        prefixes: Iterable[str | os.PathLike] | None = None) -> Path | None:
     """Locate ``<prefix>/share/<pkg>/msg/<Type><suffix>``.
 
     Parameters
@@ -116,7 +118,7 @@ def find_interface_file(type_name, suffix='.msg', prefixes=None):
     return None
 
 
-def message_dependencies(package, text):
+def message_dependencies(package: str, text: str) -> list[str]:
     """The message types a ``.msg`` text depends on, as sorted ``pkg/Type`` names.
 
     Parameters
@@ -162,7 +164,7 @@ def _read_msg(type_name, prefixes):
     return path.read_bytes().decode('utf-8')
 
 
-def schema_text(type_name, prefixes=None):
+def schema_text(type_name: str, prefixes: Iterable[str | os.PathLike] | None = None) -> str:
     """The ``ros2msg`` schema text of a message type, as rosbag2 (Jazzy) writes it.
 
     Parameters
@@ -199,7 +201,7 @@ def schema_text(type_name, prefixes=None):
     return ''.join(parts)
 
 
-def type_hash(type_name, prefixes=None):
+def type_hash(type_name: str, prefixes: Iterable[str | os.PathLike] | None = None) -> str:
     """The ``RIHS01_...`` type hash of a message type, from its installed type description.
 
     rosidl installs ``<Type>.json`` beside ``<Type>.msg`` with the hashes of the type and its

@@ -19,6 +19,7 @@ import os
 from pathlib import Path
 import threading
 import time
+from typing import Any
 
 from mcap.writer import CompressionType, Writer
 
@@ -34,7 +35,7 @@ _COMPRESSION = {'zstd': CompressionType.ZSTD, 'none': CompressionType.NONE,
                 'lz4': CompressionType.LZ4}
 
 
-def validate_time_ns(value, name):
+def validate_time_ns(value: int, name: str) -> int:
     """Check a timestamp before it reaches the ``mcap`` writer.
 
     The ``mcap`` writer updates its statistics before encoding the record, so a bad value
@@ -102,8 +103,10 @@ class BagWriter:
         The files written so far.
     """
 
-    def __init__(self, path, compression='zstd', chunk_size=768 * 1024, flush_interval_s=1.0,
-                 split_size=None, split_duration=None, overwrite=False):
+    def __init__(self, path: str | os.PathLike, compression: str = 'zstd',
+                 chunk_size: int = 768 * 1024, flush_interval_s: float = 1.0,
+                 split_size: int | None = None, split_duration: float | None = None,
+                 overwrite: bool = False) -> None:
         if compression not in _COMPRESSION:
             raise ValueError(f'compression must be one of {sorted(_COMPRESSION)}')
         if int(chunk_size) <= 0:
@@ -178,7 +181,9 @@ class BagWriter:
             self._file = None
 
     # -- topics ------------------------------------------------------------------------------
-    def add_topic(self, topic, type_name, offered_qos=None, type_hash=None, schema_text=None):
+    def add_topic(self, topic: str, type_name: str,
+                  offered_qos: list[dict[str, Any]] | str | None = None,
+                  type_hash: str | None = None, schema_text: str | None = None) -> None:
         """Declare a topic before writing its messages.
 
         Parameters
@@ -224,7 +229,7 @@ class BagWriter:
             metadata = {'offered_qos_profiles': qos_yaml, 'topic_type_hash': type_hash or ''}
             self._topics[topic] = (type_name, schema_text, metadata)
 
-    def has_topic(self, topic):
+    def has_topic(self, topic: str) -> bool:
         """Whether :meth:`add_topic` was called for ``topic``."""
         return topic in self._topics
 
@@ -243,7 +248,8 @@ class BagWriter:
         return channel_id
 
     # -- messages ----------------------------------------------------------------------------
-    def write(self, topic, data, log_time_ns, publish_time_ns=None):
+    def write(self, topic: str, data: bytes, log_time_ns: int,
+              publish_time_ns: int | None = None) -> None:
         """Append one serialized message.
 
         Parameters
@@ -289,7 +295,7 @@ class BagWriter:
                 self._file_start_ns = log_time_ns
             self._maybe_flush()
 
-    def note_lost(self, topic, count):
+    def note_lost(self, topic: str, count: int) -> None:
         """Count ``count`` messages of ``topic`` lost before they reached the recorder.
 
         Parameters
@@ -326,20 +332,20 @@ class BagWriter:
             self._writer.flush()
             self._last_flush = now
 
-    def poll(self):
+    def poll(self) -> None:
         """Flush if the interval has passed; call from a timer so quiet periods flush too."""
         with self._lock:
             if not self._closed:
                 self._maybe_flush()
 
-    def flush(self):
+    def flush(self) -> None:
         """Finish the chunk in progress and hand everything to the OS now."""
         with self._lock:
             if not self._closed:
                 self._writer.flush()
                 self._last_flush = time.monotonic()
 
-    def close(self):
+    def close(self) -> None:
         """Write the summary and close the file. Idempotent."""
         with self._lock:
             if self._closed:
@@ -348,11 +354,11 @@ class BagWriter:
             self._finish_current()
 
     @property
-    def closed(self):
+    def closed(self) -> bool:
         """Whether :meth:`close` was called."""
         return self._closed
 
-    def counts(self):
+    def counts(self) -> dict[str, Any]:
         """The counters as a dict (``received``, ``written``, ``rejected``, and per declared
         topic ``written_by_topic`` and ``lost``, ``files``)."""
         with self._lock:

@@ -57,7 +57,7 @@ class Deadline:
         Monotonic clock [s] (a test passes its own).
     """
 
-    def __init__(self, timeout: float, clock: Callable[[], float] = time.monotonic):
+    def __init__(self, timeout: float, clock: Callable[[], float] = time.monotonic) -> None:
         self.timeout = float(timeout)
         self._clock = clock
         self._start = clock()

@@ -15,7 +15,10 @@ controller for a real rig reads ``/vision/tip``), nor the vision package on the 
 orchestration package depends on all three.
 """
 
+from __future__ import annotations
+
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pendulum_control.core.spherical_balance import TipMeasurement
@@ -25,10 +28,14 @@ from pendulum_vision.core.calibration import Calibration, fit_affine, grid_point
 from pendulum_vision.core.detection import DetectorConfig, detect_marker
 from scipy.optimize import least_squares
 
+if TYPE_CHECKING:
+    from pendulum_sim.core.hardware import SimulatedPlant
 
-def calibrate_commanded_grid(renderer: FastRenderer, detector: DetectorConfig, nominal,
-                             true_params, grid_n: int, half_width: float,
-                             marker_radius: float) -> Calibration:
+
+def calibrate_commanded_grid(renderer: FastRenderer, detector: DetectorConfig,
+                             nominal: model.SphericalScaraParams,
+                             true_params: model.SphericalScaraParams, grid_n: int,
+                             half_width: float, marker_radius: float) -> Calibration:
     """Eq. (4) fitted as the rig would fit it, over the orchestrator's grid.
 
     The arm is *commanded* to the grid points (joint angles from the nominal kinematics,
@@ -118,7 +125,7 @@ class CameraTipSensor:
         self.lost_frames = 0
         self.frames = 0
 
-    def observe(self, plant, tick: int,
+    def observe(self, plant: SimulatedPlant, tick: int,
                 previous: tuple[float, np.ndarray] | None) -> list[tuple[int, TipMeasurement]]:
         """A frame of the true plant every ``frame_every`` ticks: its tip, due after the latency.
 

@@ -16,13 +16,18 @@ point.
 Nothing here imports rclpy.
 """
 
+from __future__ import annotations
+
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 import datetime
 import math
 import os
+from typing import Any
 
 import cv2
 import numpy as np
+from numpy.typing import ArrayLike
 import yaml
 
 #: Models understood by :func:`fit`.
@@ -83,18 +88,19 @@ class Calibration:
         _check_coefficients(self.model, self.coefficients)
 
     @property
-    def matrix(self):
+    def matrix(self) -> np.ndarray:
         """The map as a 3 x 3 homogeneous matrix."""
         if self.coefficients.shape == (3, 3):
             return self.coefficients.copy()
         return np.vstack([self.coefficients, [0.0, 0.0, 1.0]])
 
     @property
-    def flat_coefficients(self):
+    def flat_coefficients(self) -> list[float]:
         """Coefficients row-major, the layout of ``pendulum_msgs/srv/Calibrate``."""
         return self.coefficients.ravel().tolist()
 
-    def to_workspace(self, u, v):
+    def to_workspace(self, u: ArrayLike,
+                     v: ArrayLike) -> tuple[float, float] | tuple[np.ndarray, np.ndarray]:
         """Map pixels to workspace coordinates.
 
         Parameters
@@ -109,18 +115,19 @@ class Calibration:
         """
         return _apply(self.matrix, u, v)
 
-    def to_pixels(self, x, y):
+    def to_pixels(self, x: ArrayLike,
+                  y: ArrayLike) -> tuple[float, float] | tuple[np.ndarray, np.ndarray]:
         """Map workspace coordinates [m] to pixels (the inverse of :meth:`to_workspace`)."""
         return _apply(np.linalg.inv(self.matrix), x, y)
 
     @property
-    def rms_xy(self):
+    def rms_xy(self) -> tuple[float, float]:
         """Per-axis RMS residuals (x, y) [m], the square roots of S_xx / N and S_yy / N."""
         if self.residuals is None:
             return (float('nan'), float('nan'))
         return tuple(float(s) for s in np.sqrt(np.mean(self.residuals**2, axis=0)))
 
-    def to_dict(self):
+    def to_dict(self) -> dict[str, Any]:
         """Plain-Python dict (YAML/JSON ready)."""
         return {
             'version': _YAML_VERSION,
@@ -135,7 +142,7 @@ class Calibration:
         }
 
     @classmethod
-    def from_dict(cls, data):
+    def from_dict(cls, data: Mapping[str, Any]) -> Calibration:
         """Build from :meth:`to_dict` output, validating every field.
 
         Raises
@@ -176,12 +183,12 @@ class Calibration:
         kwargs = {'created': str(data['created'])} if data.get('created') else {}
         return cls(model, coeffs, rms, max_error, int(n_points), size, res, **kwargs)
 
-    def to_yaml_string(self):
+    def to_yaml_string(self) -> str:
         """YAML text of :meth:`to_dict`."""
         return yaml.safe_dump(self.to_dict(), sort_keys=False)
 
     @classmethod
-    def from_yaml_string(cls, text):
+    def from_yaml_string(cls, text: str) -> Calibration:
         """Parse and validate YAML text (``yaml.safe_load``)."""
         try:
             data = yaml.safe_load(text)
@@ -189,7 +196,7 @@ class Calibration:
             raise CalibrationError(f'invalid YAML: {exc}'.splitlines()[0]) from None
         return cls.from_dict(data)
 
-    def to_yaml(self, path):
+    def to_yaml(self, path: str | os.PathLike) -> None:
         """Write the calibration to ``path``, atomically (a crash never leaves half a file)."""
         path = os.fspath(path)
         tmp = f'{path}.tmp'
@@ -198,7 +205,7 @@ class Calibration:
         os.replace(tmp, path)
 
     @classmethod
-    def from_yaml(cls, path):
+    def from_yaml(cls, path: str | os.PathLike) -> Calibration:
         """Load and validate a calibration file.
 
         Raises
@@ -283,7 +290,8 @@ def _residuals(M, u, v, x, y):
     return res, float(np.sqrt(np.mean(err**2))), float(err.max())
 
 
-def fit_affine(u, v, x, y, image_size=None, min_points=3):
+def fit_affine(u: ArrayLike, v: ArrayLike, x: ArrayLike, y: ArrayLike,
+               image_size: tuple[int, int] | None = None, min_points: int = 3) -> Calibration:
     """Fit eq. (4) by two independent linear least-squares problems (S_xx and S_yy).
 
     Parameters
@@ -315,7 +323,9 @@ def fit_affine(u, v, x, y, image_size=None, min_points=3):
     return Calibration('affine', C, rms, mx, u.size, image_size, res)
 
 
-def fit_homography(u, v, x, y, image_size=None, min_points=4):
+def fit_homography(u: ArrayLike, v: ArrayLike, x: ArrayLike, y: ArrayLike,
+                   image_size: tuple[int, int] | None = None,
+                   min_points: int = 4) -> Calibration:
     """Fit a plane-to-plane homography (``cv2.findHomography``, method 0: all points, DLT + LM).
 
     Exact for a tilted, distortion-free camera viewing the tip plane.  Same arguments and errors
@@ -330,7 +340,9 @@ def fit_homography(u, v, x, y, image_size=None, min_points=4):
     return Calibration('homography', H, rms, mx, u.size, image_size, res)
 
 
-def fit_affine_ransac(u, v, x, y, image_size=None, min_points=3, threshold=0.002):
+def fit_affine_ransac(u: ArrayLike, v: ArrayLike, x: ArrayLike, y: ArrayLike,
+                      image_size: tuple[int, int] | None = None, min_points: int = 3,
+                      threshold: float = 0.002) -> Calibration:
     """Robust affine fit (``cv2.estimateAffine2D`` with RANSAC, then refined on the inliers).
 
     Parameters
@@ -361,7 +373,9 @@ def fit_affine_ransac(u, v, x, y, image_size=None, min_points=3, threshold=0.002
     return cal
 
 
-def fit(u, v, x, y, model='affine', image_size=None, min_points=3, **kwargs):
+def fit(u: ArrayLike, v: ArrayLike, x: ArrayLike, y: ArrayLike, model: str = 'affine',
+        image_size: tuple[int, int] | None = None, min_points: int = 3,
+        **kwargs: Any) -> Calibration:
     """Fit the named model: 'affine' (eq. 4), 'homography' or 'affine_ransac'."""
     fits = {'affine': fit_affine, 'homography': fit_homography, 'affine_ransac': fit_affine_ransac}
     if model not in fits:
@@ -371,7 +385,9 @@ def fit(u, v, x, y, model='affine', image_size=None, min_points=3, **kwargs):
     return fits[model](u, v, x, y, image_size=image_size, min_points=min_points, **kwargs)
 
 
-def grid_points(n=5, extent=(-0.15, 0.15, -0.15, 0.15)):
+def grid_points(n: int = 5,
+                extent: tuple[float, float, float, float] = (-0.15, 0.15, -0.15, 0.15)
+                ) -> np.ndarray:
     """The n x n grid of workspace targets the SCARA tip visits during calibration.
 
     Parameters
@@ -404,36 +420,37 @@ class CalibrationStore:
     active : Calibration, optional
     """
 
-    def __init__(self, active=None):
+    def __init__(self, active: Calibration | None = None) -> None:
         self._active = active
         self._previous = None
 
     @property
-    def active(self):
+    def active(self) -> Calibration | None:
         """The calibration in use, or None."""
         return self._active
 
     @property
-    def previous(self):
+    def previous(self) -> Calibration | None:
         """The calibration replaced by the last successful update, or None."""
         return self._previous
 
-    def set(self, calibration):
+    def set(self, calibration: Calibration) -> Calibration:
         """Make ``calibration`` active, keeping the old one as :attr:`previous`."""
         if not isinstance(calibration, Calibration):
             raise TypeError('expected a Calibration')
         self._previous, self._active = self._active, calibration
         return calibration
 
-    def fit(self, u, v, x, y, model='affine', **kwargs):
+    def fit(self, u: ArrayLike, v: ArrayLike, x: ArrayLike, y: ArrayLike, model: str = 'affine',
+            **kwargs: Any) -> Calibration:
         """Fit and activate; on :class:`CalibrationError` the active calibration is kept."""
         return self.set(fit(u, v, x, y, model=model, **kwargs))
 
-    def load(self, path):
+    def load(self, path: str | os.PathLike) -> Calibration:
         """Load a YAML file and activate it; on error the active calibration is kept."""
         return self.set(Calibration.from_yaml(path))
 
-    def rollback(self):
+    def rollback(self) -> Calibration | None:
         """Reactivate the previous calibration (if any)."""
         if self._previous is not None:
             self._active, self._previous = self._previous, self._active

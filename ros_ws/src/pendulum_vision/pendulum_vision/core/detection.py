@@ -67,7 +67,7 @@ class DetectorConfig(Specified):
             raise ValueError(f'DetectorConfig: need min_area < max_area, got {self.min_area}, '
                              f'{self.max_area}')
 
-    def validate(self):
+    def validate(self) -> 'DetectorConfig':
         """The configuration itself (it is validated at construction; kept for callers)."""
         return self
 
@@ -112,7 +112,7 @@ def _not_found(reason, n=0, area=0.0):
     return Detection(found=False, reason=reason, n_candidates=n, area=float(area))
 
 
-def detect_marker(image, config=None):
+def detect_marker(image: np.ndarray, config: DetectorConfig | None = None) -> Detection:
     """Find the tip marker and its sub-pixel centre.
 
     Parameters
