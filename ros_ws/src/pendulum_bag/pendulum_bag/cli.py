@@ -36,7 +36,7 @@ def _salvage(args):
           f'-> {result.output}')
 
 
-def build_parser():
+def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``bag``.
 
     Returns
@@ -66,7 +66,7 @@ def build_parser():
     return parser
 
 
-def main(argv=None):
+def main(argv: list[str] | None = None) -> int:
     """Run ``bag``; returns the exit code (0, 1 on a handled error, 2 on usage)."""
     parser = build_parser()
     args = parser.parse_args(argv)

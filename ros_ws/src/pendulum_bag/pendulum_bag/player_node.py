@@ -7,9 +7,12 @@ Publishers offer the QoS recorded in the channel metadata (history ``unknown`` b
 keep-last 10, as with ``ros2 bag play``). Raw CDR bytes are republished unchanged.
 """
 
+from collections.abc import Sequence
+import os
 import sys
 import threading
 import time
+from typing import Any
 
 from pendulum_common.node_main import run_node
 from rcl_interfaces.msg import ParameterDescriptor
@@ -65,8 +68,10 @@ class Player:
         If the file is missing or not MCAP.
     """
 
-    def __init__(self, node, input, rate=1.0, start_offset=0.0, loop=False, topics=None,
-                 clock=False, clock_frequency=100.0, default_depth=10):
+    def __init__(self, node: Node, input: str | os.PathLike, rate: float = 1.0,
+                 start_offset: float = 0.0, loop: bool = False,
+                 topics: Sequence[str] | None = None, clock: bool = False,
+                 clock_frequency: float = 100.0, default_depth: int = 10) -> None:
         if not rate > 0:
             raise PlayerError(None, f'rate must be > 0, not {rate}')
         if start_offset < 0:
@@ -127,7 +132,7 @@ class Player:
         self._wall_ns = None  # wall time at which _bag_ns is reached
 
     # -- timing --------------------------------------------------------------------------
-    def bag_now_ns(self):
+    def bag_now_ns(self) -> int:
         """The bag time playback has reached now (for ``/clock``)."""
         with self._lock:
             if self._wall_ns is None:
@@ -179,7 +184,7 @@ class Player:
             self._stop.wait(self._clock_period)
 
     # -- control -------------------------------------------------------------------------
-    def start(self):
+    def start(self) -> None:
         """Begin playback in a background thread (once)."""
         if self._thread is not None:
             return
@@ -189,21 +194,21 @@ class Player:
             threading.Thread(target=self._run_clock, name='player-clock', daemon=True).start()
 
     @property
-    def done(self):
+    def done(self) -> bool:
         """Whether playback has ended (or failed: see :attr:`error`)."""
         return self._done.is_set()
 
-    def wait(self, timeout=None):
+    def wait(self, timeout: float | None = None) -> bool:
         """Wait for the end of playback; returns whether it ended."""
         return self._done.wait(timeout)
 
-    def stop(self):
+    def stop(self) -> None:
         """Stop playback and wait for the thread."""
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout=5.0)
 
-    def close(self):
+    def close(self) -> None:
         """Stop and destroy the publishers."""
         self.stop()
         for pub in self.publishers.values():
@@ -223,7 +228,7 @@ class PlayerNode(Node):
         Passed to :class:`rclpy.node.Node`.
     """
 
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: Any) -> None:
         super().__init__('player', **kwargs)
         d = ParameterDescriptor
         self.declare_parameter('input', '', d(description='recording to play', read_only=True))
@@ -267,7 +272,7 @@ def _close(node: PlayerNode, code: int) -> int:
     return code
 
 
-def main(args=None):
+def main(args: list[str] | None = None) -> int:
     """Entry point of the ``player`` executable."""
     return run_node('player', PlayerNode, args, spin=_play, close=_close, failures=(BagError,))
 

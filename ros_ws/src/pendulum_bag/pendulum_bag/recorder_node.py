@@ -18,10 +18,13 @@ SIGINT and SIGTERM close the file cleanly; a SIGKILL leaves at most ~``flush_int
 data unflushed and a file that ``bag salvage`` repairs.
 """
 
+from collections.abc import Sequence
 from datetime import datetime
 import json
+import os
 import re
 import sys
+from typing import Any
 
 from pendulum_common.node_main import run_node
 from rcl_interfaces.msg import ParameterDescriptor
@@ -92,10 +95,12 @@ class Recorder:
 
     LOST_EXIT_CODE = 3
 
-    def __init__(self, node, output, topics=None, topic_regex='', exclude_regex='',
-                 compression='zstd', split_size_bytes=0, split_duration_s=0.0,
-                 discovery_period_s=1.0, flush_interval_s=1.0, queue_depth=0,
-                 include_hidden=False, status_period_s=1.0, chunk_size=768 * 1024):
+    def __init__(self, node: Node, output: str | os.PathLike, topics: Sequence[str] | None = None,
+                 topic_regex: str = '', exclude_regex: str = '', compression: str = 'zstd',
+                 split_size_bytes: int = 0, split_duration_s: float = 0.0,
+                 discovery_period_s: float = 1.0, flush_interval_s: float = 1.0,
+                 queue_depth: int = 0, include_hidden: bool = False,
+                 status_period_s: float = 1.0, chunk_size: int = 768 * 1024) -> None:
         if compression not in COMPRESSIONS:
             raise ValueError(f'compression must be one of {COMPRESSIONS}')
         if discovery_period_s <= 0:
@@ -134,7 +139,7 @@ class Recorder:
     def _qualify(self, topic):
         return topic if topic.startswith('/') else '/' + topic
 
-    def wanted(self, topic):
+    def wanted(self, topic: str) -> bool:
         """Whether ``topic`` passes the selection (names, regexes, hidden, own status)."""
         if topic == self._status_topic:
             return False
@@ -154,7 +159,7 @@ class Recorder:
             self._warned.add(key)
             self._node.get_logger().warning(text)
 
-    def discover(self):
+    def discover(self) -> None:
         """Subscribe to every wanted topic that has publishers and no subscription yet."""
         if self._closed:
             return
@@ -235,7 +240,7 @@ class Recorder:
                     break
                 self._callbacks[topic](*taken)
 
-    def counts(self):
+    def counts(self) -> dict[str, Any]:
         """Counters of the writer (``lost`` per topic among them), the subscribed topics, and
         ``matched``: the publishers each subscription is connected to (a publisher counts
         from then on: what it sent before is not the recorder's to lose)."""
@@ -246,12 +251,12 @@ class Recorder:
                              for topic, sub in sorted(self._subscriptions.items())}
         return counts
 
-    def publish_status(self):
+    def publish_status(self) -> None:
         """Publish the counters on ``~/status`` as JSON."""
         if self._status_pub is not None and not self._closed:
             self._status_pub.publish(String(data=json.dumps(self.counts())))
 
-    def close(self):
+    def close(self) -> dict[str, Any]:
         """Stop recording and finish the file(s). Idempotent.
 
         Returns
@@ -287,7 +292,7 @@ class RecorderNode(Node):
         Passed to :class:`rclpy.node.Node` (e.g. ``context``, ``parameter_overrides``).
     """
 
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: Any) -> None:
         super().__init__('recorder', **kwargs)
         p = self.declare_parameter
         p('output', '', _descriptor('output .mcap path; empty = rosbag2_<date>.mcap',
@@ -355,7 +360,7 @@ def _close(node: RecorderNode, code: int) -> int:
     return code
 
 
-def main(args=None):
+def main(args: list[str] | None = None) -> int:
     """Entry point of the ``recorder`` executable."""
     # A bad topic list or output path is as much a failure of the recording as a full disk.
     return run_node('recorder', RecorderNode, args,

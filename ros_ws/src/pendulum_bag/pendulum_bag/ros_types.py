@@ -3,11 +3,13 @@
 Kept apart from :mod:`pendulum_bag.core` so that the offline tools never import rclpy.
 """
 
+from collections.abc import Callable, Mapping
 import importlib
+from typing import Any
 
 import rclpy
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import Executor, ExternalShutdownException
 from rclpy.qos import (
     DurabilityPolicy,
     HistoryPolicy,
@@ -25,7 +27,7 @@ class MessageTypeError(LookupError):
     """A message type named by a recording or the graph cannot be imported."""
 
 
-def message_class(type_name):
+def message_class(type_name: str) -> type:
     """Import the Python class of ``pkg/msg/Type``.
 
     Only names of the form ``pkg/msg/Type`` are accepted, and only ``<pkg>.msg`` is imported:
@@ -61,7 +63,7 @@ def message_class(type_name):
     return cls
 
 
-def decode(type_name, data):
+def decode(type_name: str, data: bytes) -> Any:
     """Deserialize CDR bytes with rclpy into an instance of the real message class.
 
     Parameters
@@ -80,7 +82,7 @@ def _policy_name(policy):
     return policy.name.lower()
 
 
-def profile_from_rclpy(qos):
+def profile_from_rclpy(qos: QoSProfile) -> dict[str, Any]:
     """An rclpy ``QoSProfile`` as a :mod:`pendulum_bag.core.qos` dict.
 
     Parameters
@@ -104,7 +106,7 @@ def profile_from_rclpy(qos):
     })
 
 
-def profile_to_rclpy(profile):
+def profile_to_rclpy(profile: Mapping[str, Any]) -> QoSProfile:
     """A :mod:`pendulum_bag.core.qos` dict as an rclpy ``QoSProfile`` usable for an endpoint.
 
     ``unknown``/``system_default`` history become keep-last (rclpy refuses ``unknown``), and
@@ -140,7 +142,7 @@ def profile_to_rclpy(profile):
     )
 
 
-def spin_until_shutdown(executor, done=None):
+def spin_until_shutdown(executor: Executor, done: Callable[[], bool] | None = None) -> None:
     """Spin until the context shuts down (SIGINT/SIGTERM) or ``done()`` is true.
 
     rclpy's signal handler shuts the context down from another thread; depending on where the

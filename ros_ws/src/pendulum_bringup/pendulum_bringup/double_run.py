@@ -9,8 +9,10 @@ recorder). The summary's ``hold_s`` is the result's ``hold_time``.
 from __future__ import annotations
 
 import argparse
+from collections.abc import Sequence
 import math
 import pathlib
+from typing import TYPE_CHECKING
 
 from pendulum_common.core.stamps import to_seconds
 from pendulum_common.qos import STATE_QOS
@@ -24,6 +26,9 @@ from pendulum_bringup.core.session import (
     phase_durations,
 )
 from pendulum_bringup.session import Experiment, ExperimentSession
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 DEFAULT_PATH = 'DD-UD-UU'
 NODES = (
@@ -39,7 +44,7 @@ class DoubleExperiment(Experiment):
     name = 'double'
     nodes = NODES
 
-    def __init__(self, args: argparse.Namespace, params: dict):
+    def __init__(self, args: argparse.Namespace, params: dict) -> None:
         super().__init__(args, params)
         self.path = (getattr(args, 'path', None) or DEFAULT_PATH).upper()
 
@@ -107,7 +112,8 @@ class DoubleExperiment(Experiment):
                               pathlib.Path(out_dir) / figure_name(self.path))]
 
 
-def plot_transfer(t, x, phase_entries, path: str, out_png,
+def plot_transfer(t: ArrayLike, x: ArrayLike, phase_entries: Sequence[tuple[float, str]],
+                  path: str, out_png: str | pathlib.Path,
                   title: str | None = None) -> pathlib.Path:
     """Fig. 11/12 style: theta0, theta1, theta2 against time, phases shaded. Returns the path."""
     import matplotlib

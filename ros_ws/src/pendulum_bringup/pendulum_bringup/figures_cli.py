@@ -10,7 +10,7 @@ from pendulum_bringup.golf_data import GolfData
 DRAWERS = {'golf': GolfData}
 
 
-def main(argv=None):
+def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog='figures',
                                      description="Draw an experiment's figures from a recording.")
     parser.add_argument('experiment', choices=sorted(DRAWERS))

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import pathlib
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pendulum_common.core.stamps import to_seconds
@@ -15,6 +16,10 @@ from pendulum_sim.core import furuta
 from pendulum_sim.core.ball_flight import COEFFICIENT_MODELS, fly
 
 from pendulum_bringup.core.session import first_entries
+
+if TYPE_CHECKING:
+    from pendulum_msgs.msg import GolfImpact, GolfStatus
+    from sensor_msgs.msg import JointState
 
 
 class GolfData:
@@ -27,7 +32,7 @@ class GolfData:
         The model the head speed is computed with (default: the default parameter set).
     """
 
-    def __init__(self, params: furuta.FurutaParams | None = None):
+    def __init__(self, params: furuta.FurutaParams | None = None) -> None:
         self.params = params or furuta.FurutaParams()
         self.t, self.q, self.dq, self.effort = [], [], [], []
         self.status_t, self.phase, self.energy, self.energy_ref = [], [], [], []
@@ -35,14 +40,14 @@ class GolfData:
         self.impact = None
 
     # -- filling -------------------------------------------------------------
-    def add_state(self, msg) -> None:
+    def add_state(self, msg: JointState) -> None:
         """Append a ``sensor_msgs/JointState``."""
         self.t.append(to_seconds(msg.header.stamp))
         self.q.append(tuple(msg.position[:2]))
         self.dq.append(tuple(msg.velocity[:2]))
         self.effort.append(msg.effort[0] if len(msg.effort) else 0.0)
 
-    def add_status(self, msg) -> None:
+    def add_status(self, msg: GolfStatus) -> None:
         """Append a ``pendulum_msgs/GolfStatus``."""
         self.status_t.append(to_seconds(msg.header.stamp))
         self.phase.append(msg.phase)
@@ -51,7 +56,7 @@ class GolfData:
         self.rho.append((msg.rho1, msg.rho2, msg.rho3))
         self.sigma.append(msg.sigma)
 
-    def add_impact(self, msg) -> None:
+    def add_impact(self, msg: GolfImpact) -> None:
         """Keep the ``pendulum_msgs/GolfImpact``."""
         self.impact = msg
 
@@ -79,12 +84,12 @@ class GolfData:
         return first_entries(self.status_t, self.phase)
 
     # -- figures -------------------------------------------------------------
-    def arrays(self):
+    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
         t = np.asarray(self.t) - (self.t[0] if self.t else 0.0)
         x = np.hstack([np.asarray(self.q), np.asarray(self.dq)]) if self.t else np.zeros((0, 4))
         return t, x
 
-    def head_speed(self):
+    def head_speed(self) -> np.ndarray:
         _, x = self.arrays()
         return np.array([furuta.head_speed(xi, self.params) for xi in x])
 

@@ -4,13 +4,20 @@ The executables are looked up where ``ros2 run`` looks: ``<prefix>/lib/<pkg>/<ex
 for every prefix of ``AMENT_PREFIX_PATH``.
 """
 
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
 import os
 import pathlib
 import signal
 import subprocess
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from pendulum_bringup.core.session import NodeSpec
 
 
-def find_executable(package, executable):
+def find_executable(package: str, executable: str) -> str:
     """Path of ``executable`` of ``package`` on ``AMENT_PREFIX_PATH``.
 
     Raises
@@ -46,14 +53,15 @@ class NodeProcess:
         example ``ROS_DOMAIN_ID``).
     """
 
-    def __init__(self, name, package, executable, ros_args, log_dir, env=None):
+    def __init__(self, name: str, package: str, executable: str, ros_args: Sequence[str],
+                 log_dir: str | os.PathLike, env: Mapping[str, str] | None = None) -> None:
         self.name = name
         self.command = [find_executable(package, executable), '--ros-args', *ros_args]
         self.env = {**os.environ, **(env or {})}
         self.log_path = pathlib.Path(log_dir) / f'{name}.log'
         self.process = None
 
-    def start(self):
+    def start(self) -> NodeProcess:
         self.log_path.parent.mkdir(parents=True, exist_ok=True)
         log = open(self.log_path, 'w')  # noqa: SIM115 - handed to the child, closed in stop
         self._log = log
@@ -61,10 +69,10 @@ class NodeProcess:
                                         stdin=subprocess.DEVNULL, env=self.env)
         return self
 
-    def alive(self):
+    def alive(self) -> bool:
         return self.process is not None and self.process.poll() is None
 
-    def stop(self, timeout=10.0):
+    def stop(self, timeout: float = 10.0) -> int | None:
         """SIGINT (a clean shutdown: files closed), then SIGKILL after ``timeout``."""
         if self.process is None:
             return None
@@ -78,14 +86,16 @@ class NodeProcess:
         self._log.close()
         return self.process.returncode
 
-    def tail(self, lines=15):
+    def tail(self, lines: int = 15) -> str:
         try:
             return '\n'.join(self.log_path.read_text().splitlines()[-lines:])
         except OSError:
             return ''
 
 
-def start_processes(specs, params_path, clock, log_dir, record=None):
+def start_processes(specs: Sequence[NodeSpec], params_path: str | os.PathLike, clock: str,
+                    log_dir: str | os.PathLike,
+                    record: str | os.PathLike | None = None) -> list[NodeProcess]:
     """Start an experiment's node processes, each with the parameter file; the recorder last.
 
     Parameters
@@ -126,7 +136,7 @@ def start_processes(specs, params_path, clock, log_dir, record=None):
     return processes
 
 
-def stop_processes(processes):
+def stop_processes(processes: Iterable[NodeProcess]) -> dict[str, int | None]:
     """Stop processes in start order (the recorder, started last, records the others' end).
 
     Returns

@@ -21,7 +21,7 @@ import json
 import pathlib
 import sys
 import tempfile
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import rclpy
 from rclpy.action import ActionClient
@@ -36,6 +36,11 @@ from pendulum_bringup.core.session import (
     write_summary,
 )
 from pendulum_bringup.processes import NodeProcess, start_processes, stop_processes
+
+if TYPE_CHECKING:
+    from rclpy.client import Client
+    from rclpy.qos import QoSProfile
+    from rclpy.subscription import Subscription
 
 
 class ExperimentSession:
@@ -75,7 +80,7 @@ class ExperimentSession:
     def __init__(self, name: str, nodes: Sequence[NodeSpec], params_path: str | pathlib.Path,
                  clock: str = 'realtime', record: str | pathlib.Path | None = None,
                  timeout: float = 300.0, quiet: bool = False,
-                 log_dir: str | pathlib.Path | None = None, poll: float = 0.05):
+                 log_dir: str | pathlib.Path | None = None, poll: float = 0.05) -> None:
         self.name = name
         self.params_path = pathlib.Path(params_path)
         self.clock = clock
@@ -140,7 +145,8 @@ class ExperimentSession:
         return False
 
     # -- what the session watches ------------------------------------------------------------
-    def subscribe(self, msg_type: type, topic: str, callback: Callable[[Any], None], qos):
+    def subscribe(self, msg_type: type, topic: str, callback: Callable[[Any], None],
+                  qos: QoSProfile | int) -> Subscription:
         """A subscription of the session's node; :meth:`wait_for_own_subscriptions` waits for
         it to be connected."""
         sub = self.node.create_subscription(msg_type, topic, callback, qos)
@@ -151,7 +157,7 @@ class ExperimentSession:
         """An action client of the session's node (see :meth:`run_goal`)."""
         return ActionClient(self.node, action_type, name)
 
-    def service_client(self, srv_type: type, name: str):
+    def service_client(self, srv_type: type, name: str) -> Client:
         """A service client of the session's node (see :meth:`call`)."""
         return self.node.create_client(srv_type, name)
 
@@ -188,7 +194,7 @@ class ExperimentSession:
         for _ in range(count):
             self._executor.spin_once(timeout_sec=self.poll if poll is None else poll)
 
-    def wait_for_server(self, client, what: str) -> None:
+    def wait_for_server(self, client: ActionClient | Client, what: str) -> None:
         """An action client's server, or a service client's service, is ready."""
         ready = client.server_is_ready if isinstance(client, ActionClient) \
             else client.service_is_ready
@@ -235,14 +241,14 @@ class ExperimentSession:
                                + ', '.join(missing)) from None
 
     # -- acting ------------------------------------------------------------------------------
-    def call(self, client, request, what: str):
+    def call(self, client: Client, request: Any, what: str) -> Any:
         """Call a service and wait for the response."""
         future = client.call_async(request)
         self.wait_until(future.done, what)
         return future.result()
 
-    def run_goal(self, client: ActionClient, goal, what: str,
-                 show: Callable[[Any], str] | None = None):
+    def run_goal(self, client: ActionClient, goal: Any, what: str,
+                 show: Callable[[Any], str] | None = None) -> Any:
         """Send ``goal``, follow its feedback, return the result message.
 
         Parameters
@@ -301,7 +307,7 @@ class Experiment:
     name = ''
     nodes: Sequence[NodeSpec] = ()
 
-    def __init__(self, args: argparse.Namespace, params: dict):
+    def __init__(self, args: argparse.Namespace, params: dict) -> None:
         self.args = args
         self.params = params
 

@@ -21,6 +21,7 @@ import argparse
 import math
 import pathlib
 import threading
+from typing import Any
 
 from geometry_msgs.msg import PointStamped
 from lifecycle_msgs.msg import Transition
@@ -31,7 +32,7 @@ from pendulum_common.qos import STATE_QOS
 from pendulum_msgs.msg import SphericalBalanceStatus
 from pendulum_msgs.srv import Calibrate
 from pendulum_sim.core import spherical_scara
-from pendulum_sim.core.camera import FastRenderer, camera_from_params
+from pendulum_sim.core.camera import FastRenderer, PinholeCamera, camera_from_params
 from pendulum_sim.core.models import make_params
 from sensor_msgs.msg import JointState
 
@@ -51,13 +52,13 @@ ORCHESTRATOR_DEFAULTS = {'balance_s': 30.0, 'settle_s': 5.0, 'grid_n': 5, 'grid_
 class SphericalData:
     """The run's time series (plant time): true angles, estimates, tip readings."""
 
-    def __init__(self):
+    def __init__(self) -> None:
         self.lock = threading.Lock()
         self.t, self.q, self.effort = [], [], []
         self.status_t, self.estimate, self.phase, self.tip_age = [], [], [], []
         self.tip_t, self.tip_xy = [], []
 
-    def add_state(self, msg):
+    def add_state(self, msg: JointState) -> None:
         if len(msg.position) != 4:
             return  # not the spherical plant's (another run on the same ROS domain?)
         with self.lock:
@@ -65,7 +66,7 @@ class SphericalData:
             self.q.append(tuple(msg.position[:4]))
             self.effort.append(tuple(msg.effort[:2]) if len(msg.effort) >= 2 else (0.0, 0.0))
 
-    def add_status(self, msg) -> None:
+    def add_status(self, msg: SphericalBalanceStatus) -> None:
         """Append a ``pendulum_msgs/SphericalBalanceStatus``: the estimate and the tip delay."""
         with self.lock:
             self.status_t.append(to_seconds(msg.header.stamp))
@@ -73,21 +74,23 @@ class SphericalData:
             self.phase.append(msg.phase)
             self.tip_age.append(msg.tip_delay)
 
-    def add_tip(self, msg):
+    def add_tip(self, msg: PointStamped) -> None:
         with self.lock:
             self.tip_t.append(to_seconds(msg.header.stamp))
             self.tip_xy.append((msg.point.x, msg.point.y))
 
-    def last_time(self):
+    def last_time(self) -> float:
         with self.lock:
             return (self.t[-1] - self.t[0]) if self.t else 0.0
 
-    def phase_now(self):
+    def phase_now(self) -> str:
         with self.lock:
             return self.phase[-1] if self.phase else 'idle'
 
 
-def calibration_points(camera, params, n, half_width, rng):
+def calibration_points(camera: PinholeCamera, params: spherical_scara.SphericalScaraParams,
+                       n: int, half_width: float,
+                       rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """The grid of tip positions (upright tip height) and their detected image points."""
     from pendulum_vision.core.calibration import grid_points
     from pendulum_vision.core.detection import DetectorConfig, detect_marker
@@ -114,7 +117,7 @@ class SphericalExperiment(Experiment):
     name = 'spherical'
     nodes = NODES
 
-    def __init__(self, args: argparse.Namespace, params: dict):
+    def __init__(self, args: argparse.Namespace, params: dict) -> None:
         super().__init__(args, params)
         section = lambda name: params.get(name, {}).get('ros__parameters', {})  # noqa: E731
         self.orch = {**ORCHESTRATOR_DEFAULTS, **section('orchestrator')}
@@ -217,7 +220,7 @@ class SphericalExperiment(Experiment):
         return figures(pathlib.Path(out_dir), self.data, self.cal, self._estimate)
 
 
-def dominant_period(t, y):
+def dominant_period(t: np.ndarray, y: np.ndarray) -> float:
     """Period [s] of the strongest spectral line of ``y(t)`` (resampled uniformly), or NaN."""
     if len(t) < 64 or t[-1] - t[0] < 2.0:
         return math.nan
@@ -229,7 +232,8 @@ def dominant_period(t, y):
     return float(1.0 / freq[k])
 
 
-def analyse(data, settle_s):
+def analyse(data: SphericalData, settle_s: float
+            ) -> tuple[dict[str, Any], tuple[np.ndarray, np.ndarray] | None]:
     """The summary's figures from the time series."""
     with data.lock:
         t = np.array(data.t)
@@ -281,7 +285,8 @@ def analyse(data, settle_s):
     return out, est
 
 
-def figures(out_dir, data, cal, est):
+def figures(out_dir: pathlib.Path, data: SphericalData, cal: dict[str, Any] | None,
+            est: tuple[np.ndarray, np.ndarray] | None) -> list[pathlib.Path]:
     """Fig. 4 (calibration result) and Fig. 6 (deviations from upright) as PNG."""
     import matplotlib
     matplotlib.use('Agg')

@@ -10,6 +10,7 @@ watchdog zeroes the effort.
 
 
 import sys
+from typing import Any
 
 from pendulum_common.node_main import run_node
 from pendulum_common.params import ParameterSpec, declare_all
@@ -31,7 +32,7 @@ PARAMETERS = [
 class ControllerNode(Node):
     """The node holding one experiment (``self.experiment``)."""
 
-    def __init__(self, node_name='controller', **kwargs):
+    def __init__(self, node_name: str = 'controller', **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
         declare_all(self, PARAMETERS)
         cls = load_experiment(self.get_parameter('experiment').value)
@@ -39,7 +40,7 @@ class ControllerNode(Node):
         self.get_logger().info(f'experiment: {cls.name}')
 
 
-def main(args=None):
+def main(args: list[str] | None = None) -> int:
     """Entry point of ``ros2 run pendulum_control controller``."""
     # One single-threaded executor runs everything: the experiments' action callbacks are
     # coroutines awaiting Futures, so nothing blocks the control path.

@@ -20,9 +20,11 @@ instead of a full-frame Gaussian draw; the marker patch is drawn exactly like
 
 from collections import deque
 import sys
+from typing import Any
 
 from builtin_interfaces.msg import Time as TimeMsg
 import numpy as np
+from numpy.typing import ArrayLike
 from pendulum_common.core.stamps import to_seconds
 from pendulum_common.node_main import run_node
 from pendulum_common.params import ParameterSpec, declare_all
@@ -72,7 +74,7 @@ IMAGE_QOS = QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE,
 class CameraNode(Node):
     """Renders the pendulum top seen from above, in plant time, with a latency."""
 
-    def __init__(self, node_name='camera', **kwargs):
+    def __init__(self, node_name: str = 'camera', **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
         declare_all(self, PARAMETERS)
         g = lambda n: self.get_parameter(n).value  # noqa: E731
@@ -118,7 +120,7 @@ class CameraNode(Node):
             _, stamp, tip = self._pending.popleft()
             self.publish_frame(stamp, tip)
 
-    def publish_frame(self, stamp, tip):
+    def publish_frame(self, stamp: TimeMsg, tip: ArrayLike) -> None:
         img = self.renderer.render(tip, self.radius)
         out = Image()
         out.header.stamp = stamp
@@ -134,7 +136,7 @@ class CameraNode(Node):
         self.frames += 1
 
 
-def main(args=None):
+def main(args: list[str] | None = None) -> int:
     """Entry point of ``ros2 run pendulum_sim camera``; bad parameters: one line, exit 2."""
     return run_node('camera', CameraNode, args)
 

@@ -31,11 +31,14 @@ this node holds the lifecycle, the parameters, the ROS entities, the services
 and the status.
 """
 
+from collections.abc import Callable, Sequence
 import math
 import os
 import sys
 import threading
 import time
+from types import ModuleType
+from typing import Any
 
 import numpy as np
 from pendulum_common.node_main import run_node
@@ -43,7 +46,7 @@ from pendulum_common.params import ParameterSpec, declare_all, validate_change
 from pendulum_common.qos import CLOCK_QOS, COMMAND_QOS, LATCHED_QOS, STATUS_PUBLISHER_QOS
 from pendulum_msgs.msg import GolfImpact, JointCommand, PlantStatus
 from pendulum_msgs.srv import Reset
-from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
+from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
@@ -105,7 +108,9 @@ PARAMETERS = [
 RUNTIME = {p.name for p in PARAMETERS if p.runtime}
 
 
-def build_rig(model, param, model_param_names):
+def build_rig(model: ModuleType, param: Callable[[str], Any],
+              model_param_names: Sequence[tuple[str, str]]
+              ) -> tuple[SimulatedPlant, BallStation | None, np.ndarray]:
     """The rig the parameters describe: ``(hw, ball, x0)``.
 
     Parameters
@@ -153,7 +158,7 @@ def build_rig(model, param, model_param_names):
 
 
 def status_message(gate: CommandGate, counts: dict, periods: tuple, applied_effort: list,
-                   **fields) -> PlantStatus:
+                   **fields: Any) -> PlantStatus:
     """``~/status`` from the gate, the counts and the measured ``(mean, p99, max)`` periods.
 
     ``fields``: the other fields of :class:`PlantStatus` (model, clock mode, ...).
@@ -206,7 +211,7 @@ class PlantNode(LifecycleNode):
 
     def __init__(self, node_name: str = 'plant', *, tick_trace: str | os.PathLike | None = None,
                  state_qos: QoSProfile | None = None, clock_qos: QoSProfile | None = None,
-                 **kwargs) -> None:
+                 **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
         self.tick_trace = tick_trace
         self.clock_qos = clock_qos or CLOCK_QOS
@@ -255,7 +260,7 @@ class PlantNode(LifecycleNode):
         self.loop_counts = dict(dropped=0, overruns=0, impacts=0, held_back=0)
 
     # -- lifecycle ----------------------------------------------------------
-    def on_configure(self, state):
+    def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
         try:
             self.hw, self.ball, self._x0 = build_rig(self._model, self._param,
                                                     self._model_param_names)
@@ -285,17 +290,17 @@ class PlantNode(LifecycleNode):
             f'clock_mode={self._clock_mode} max_effort={self.hw.max_effort} N m')
         return TransitionCallbackReturn.SUCCESS
 
-    def on_activate(self, state):
+    def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
         ret = super().on_activate(state)
         self._loop.start()
         self.get_logger().info('active')
         return ret
 
-    def on_deactivate(self, state):
+    def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
         self._stop_loop()
         return super().on_deactivate(state)
 
-    def on_cleanup(self, state):
+    def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
         self._stop_loop()
         self.destroy_subscription(self.command_subscription)
         for srv in self._services:
@@ -309,11 +314,11 @@ class PlantNode(LifecycleNode):
         self.hw = None
         return TransitionCallbackReturn.SUCCESS
 
-    def on_shutdown(self, state):
+    def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
         self._stop_loop()
         return TransitionCallbackReturn.SUCCESS
 
-    def on_error(self, state):
+    def on_error(self, state: LifecycleState) -> TransitionCallbackReturn:
         self._stop_loop()
         with self.lock:
             self.latch_fault('lifecycle error')

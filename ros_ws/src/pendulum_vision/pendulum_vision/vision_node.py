@@ -7,9 +7,11 @@ Offers ``/vision/calibrate`` (pendulum_msgs/srv/Calibrate) when pendulum_msgs is
 The science lives in :mod:`pendulum_vision.core`.
 """
 
+from collections.abc import Sequence
 import math
 import os
 import sys
+from typing import Any
 
 from geometry_msgs.msg import PointStamped
 import numpy as np
@@ -28,8 +30,13 @@ from rclpy.qos import (
 from sensor_msgs.msg import Image
 from std_msgs.msg import String
 
-from pendulum_vision.core.calibration import MODELS, CalibrationError, CalibrationStore
-from pendulum_vision.core.detection import DetectorConfig, detect_marker
+from pendulum_vision.core.calibration import (
+    MODELS,
+    Calibration,
+    CalibrationError,
+    CalibrationStore,
+)
+from pendulum_vision.core.detection import Detection, DetectorConfig, detect_marker
 
 PARAMETERS = [
     ParameterSpec('calibration_file', '', 'calibration YAML loaded at start and written by the '
@@ -46,7 +53,7 @@ DETECTOR_PARAMETERS = [s for s in specs_from_dataclass(DetectorConfig)
 _DETECTOR_PARAMS = {s.name: s.default for s in DETECTOR_PARAMETERS}
 
 
-def image_to_array(msg):
+def image_to_array(msg: Image) -> np.ndarray:
     """A mono8 ``sensor_msgs/Image`` as a (height, width) uint8 view (honours ``step``)."""
     if msg.encoding not in ('mono8', '8UC1'):
         raise ValueError(f'expected mono8, got {msg.encoding!r}')
@@ -59,7 +66,7 @@ def image_to_array(msg):
 class VisionNode(Node):
     """Detect the tip marker and publish its workspace position."""
 
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: Any) -> None:
         super().__init__('vision', **kwargs)
         declare_all(self, PARAMETERS + DETECTOR_PARAMETERS)
         self._config = self._detector_config({})  # ValueError: one line, exit 2 (run_node)
@@ -122,7 +129,7 @@ class VisionNode(Node):
 
     # -- callbacks ------------------------------------------------------------------------------
 
-    def process(self, img):
+    def process(self, img: np.ndarray) -> tuple[Detection, tuple[float, float] | None]:
         """Detect and map one frame; returns (detection, (x, y) or None)."""
         det = detect_marker(img, self._config)
         cal = self.store.active
@@ -155,7 +162,8 @@ class VisionNode(Node):
         if self.store.active is not None:
             self._cal_pub.publish(String(data=self.store.active.to_yaml_string()))
 
-    def calibrate(self, u, v, x, y, model=''):
+    def calibrate(self, u: Sequence[float], v: Sequence[float], x: Sequence[float],
+                  y: Sequence[float], model: str = '') -> tuple[Calibration | None, str]:
         """Fit, activate, persist and latch; returns (Calibration or None, message)."""
         model = model or self.get_parameter('model').value
         try:
@@ -197,7 +205,7 @@ class VisionNode(Node):
         return response
 
 
-def main(args=None):
+def main(args: list[str] | None = None) -> int:
     """Run the vision node until interrupted; bad parameters end it with status 2 and one line."""
     return run_node('vision', VisionNode, args)
 

@@ -15,7 +15,7 @@ EXPERIMENTS = {
 }
 
 
-def load_experiment(name):
+def load_experiment(name: str) -> type:
     """The experiment class registered under ``name``; ValueError for an unknown one."""
     try:
         module, cls = EXPERIMENTS[name].split(':')

@@ -15,7 +15,10 @@ Between goals the machine keeps holding the last target (the plant is never left
 once a transfer has started).
 """
 
+from __future__ import annotations
+
 import threading
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pendulum_common.params import (
@@ -37,6 +40,9 @@ from pendulum_control.core import double_control as dc
 from pendulum_control.core.double_controller import DoubleController
 from pendulum_control.core.double_transfer import TARGETS, DoubleConfig, DoubleTransfer
 
+if TYPE_CHECKING:
+    from rclpy.node import Node
+
 PARAMETERS = [
     ParameterSpec('parameter_set', '', "Controller's nominal model parameter set ('' = default)",
                   read_only=True),
@@ -52,7 +58,7 @@ class DoubleTransferExperiment:
 
     name = 'double_transfer'
 
-    def __init__(self, node):
+    def __init__(self, node: Node) -> None:
         self.node = node
         # double.*: the tunables, with the units and ranges the config enforces.
         self._config = ConfigParameters(node, DoubleConfig, 'double.')

@@ -10,8 +10,11 @@ shot is over and the plant at rest (it then holds the base). A dead controller
 is the plant's business: its watchdog zeroes the effort.
 """
 
+from __future__ import annotations
+
 import math
 import threading
+from typing import TYPE_CHECKING
 
 from pendulum_common.params import (
     ConfigParameters,
@@ -28,8 +31,11 @@ from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.task import Future
 from sensor_msgs.msg import JointState
 
-from pendulum_control.core.golf import GolfConfig
+from pendulum_control.core.golf import GolfConfig, GolfSwing
 from pendulum_control.core.golf_control import GolfController, Impact
+
+if TYPE_CHECKING:
+    from rclpy.node import Node
 
 PARAMETERS = [
     ParameterSpec('parameter_set', '', "Controller's nominal model parameter set ('' = default)",
@@ -51,7 +57,7 @@ class GolfExperiment:
 
     name = 'golf'
 
-    def __init__(self, node):
+    def __init__(self, node: Node) -> None:
         self.node = node
         # golf.*: the tunables, with the units and ranges the config enforces.
         self._config = ConfigParameters(node, GolfConfig, 'golf.')
@@ -101,7 +107,7 @@ class GolfExperiment:
 
     # -- the experiment ----------------------------------------------------------
     @property
-    def machine(self):
+    def machine(self) -> GolfSwing:
         """The swing's phase machine (:class:`~pendulum_control.core.golf.GolfSwing`)."""
         return self.controller.swing
 

@@ -20,9 +20,12 @@ speed of the vision process. Arming: ``autostart`` (at the first state), or the
 rates, the delay of the last applied tip measurement [s] and the torques.
 """
 
+from __future__ import annotations
+
 import math
 import threading
 import time
+from typing import TYPE_CHECKING
 
 from geometry_msgs.msg import PointStamped
 from pendulum_common.params import ParameterSpec, declare_all, specs_from_dataclass
@@ -36,6 +39,9 @@ from std_srvs.srv import Trigger
 
 from pendulum_control.core.spherical_balance import SphericalController, TipMeasurement
 from pendulum_control.core.spherical_lqg import SphericalBalancer, SphericalLqgConfig
+
+if TYPE_CHECKING:
+    from rclpy.node import Node
 
 PARAMETERS = [
     ParameterSpec('parameter_set', '', "Controller's nominal spherical_scara parameter set",
@@ -72,7 +78,7 @@ class SphericalBalanceExperiment:
 
     name = 'spherical_balance'
 
-    def __init__(self, node):
+    def __init__(self, node: Node) -> None:
         self.node = node
         declare_all(node, PARAMETERS + LQG_PARAMETERS)
         g = lambda n: node.get_parameter(n).value  # noqa: E731
@@ -108,17 +114,17 @@ class SphericalBalanceExperiment:
             self.arm('autostart')
 
     @property
-    def balancer(self):
+    def balancer(self) -> SphericalBalancer:
         """The core's LQ regulator and observer."""
         return self.core.balancer
 
     @property
-    def phase(self):
+    def phase(self) -> str:
         """The core's phase (``idle``, ``armed``, ``balancing``, ``fallen``, ``stopped``)."""
         return self.core.phase
 
     @property
-    def armed(self):
+    def armed(self) -> bool:
         """Whether the controller commands (armed, balancing or fallen)."""
         return self.core.armed
 
@@ -130,7 +136,7 @@ class SphericalBalanceExperiment:
         return SetParametersResult(successful=True)
 
     # -- the experiment -------------------------------------------------------------------------
-    def arm(self, reason='start service'):
+    def arm(self, reason: str = 'start service') -> bool:
         """Start a new run of the core; False if it was already commanding."""
         with self._lock:
             if not self.core.arm(reason):
@@ -220,7 +226,7 @@ class SphericalBalanceExperiment:
         if self._n_states % self.node.get_parameter('status_decimation').value == 0:
             self._publish_status(msg.header.stamp)
 
-    def balanced_time(self):
+    def balanced_time(self) -> float:
         """Plant time balanced so far [s] (0 before the start)."""
         return self.core.balanced_time()
 

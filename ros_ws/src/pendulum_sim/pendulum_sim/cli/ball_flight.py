@@ -12,13 +12,14 @@ import argparse
 import json
 import math
 import sys
+from typing import Any
 
-from pendulum_sim.core.ball_flight import COEFFICIENT_MODELS, fly
+from pendulum_sim.core.ball_flight import COEFFICIENT_MODELS, FlightResult, fly
 
 RPM = math.pi / 30.0  # rad/s per rpm
 
 
-def finite_float(text):
+def finite_float(text: str) -> float:
     """``argparse`` type: a finite float (``nan`` and ``inf`` are refused)."""
     try:
         v = float(text)
@@ -29,7 +30,7 @@ def finite_float(text):
     return v
 
 
-def flight_summary(result):
+def flight_summary(result: FlightResult) -> dict[str, Any]:
     """JSON-ready summary of a :class:`~pendulum_sim.core.ball_flight.FlightResult`."""
     return {
         'model': result.model,
@@ -42,7 +43,7 @@ def flight_summary(result):
     }
 
 
-def build_parser():
+def build_parser() -> argparse.ArgumentParser:
     """The command-line parser."""
     p = argparse.ArgumentParser(prog='ball_flight', description=__doc__.splitlines()[0])
     p.add_argument('--speed', type=finite_float, required=True, help='ball speed [m/s], >= 0')
@@ -59,7 +60,7 @@ def build_parser():
     return p
 
 
-def main(argv=None):
+def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``ball_flight`` console script."""
     parser = build_parser()
     args = parser.parse_args(argv)

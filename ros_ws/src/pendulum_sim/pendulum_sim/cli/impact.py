@@ -13,6 +13,7 @@ with status 2 and a one-line message on stderr.
 import argparse
 import json
 import math
+import os
 import sys
 
 from pendulum_sim.cli.ball_flight import RPM, finite_float, flight_summary
@@ -21,7 +22,7 @@ from pendulum_sim.core.furuta import FurutaParams
 from pendulum_sim.core.impact import HEAD_MODES, apply_impact
 
 
-def load_params(path):
+def load_params(path: str | os.PathLike) -> FurutaParams:
     """Read :class:`FurutaParams` from a YAML mapping file.
 
     Raises
@@ -43,7 +44,7 @@ def load_params(path):
     return FurutaParams.from_dict(data)
 
 
-def build_parser():
+def build_parser() -> argparse.ArgumentParser:
     """The command-line parser."""
     p = argparse.ArgumentParser(prog='impact', description=__doc__.splitlines()[0])
     p.add_argument('--state', type=finite_float, nargs=4, required=True,
@@ -61,7 +62,7 @@ def build_parser():
     return p
 
 
-def main(argv=None):
+def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``impact`` console script."""
     parser = build_parser()
     args = parser.parse_args(argv)

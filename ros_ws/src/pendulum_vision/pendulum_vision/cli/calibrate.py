@@ -13,6 +13,7 @@ import argparse
 import csv
 import json
 import math
+import os
 import sys
 
 from pendulum_vision.core.calibration import MODELS, CalibrationError, fit
@@ -24,7 +25,7 @@ class _InputError(Exception):
     pass
 
 
-def read_points(path):
+def read_points(path: str | os.PathLike) -> list[list[float]]:
     """Read a ``u,v,x,y`` CSV; returns four lists of floats.
 
     Raises
@@ -79,7 +80,7 @@ def _parser():
     return p
 
 
-def main(argv=None):
+def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit status (0 success, 2 bad input)."""
     args = _parser().parse_args(argv)
     size = (args.width, args.height) if args.width and args.height else None
