@@ -5,11 +5,15 @@ The imperfections are those a real rig would add: model parameters off by up to 
 one seed per run by :class:`pendulum_sim.core.hardware.SimulatedPlant`.
 """
 
+import argparse
+from collections.abc import Callable, Iterable, Mapping, Sequence
 import json
 import multiprocessing
+import os
 import pathlib
 import platform
 import sys
+from typing import Any
 
 from pendulum_control.core.monte_carlo import spread, wilson_interval
 from pendulum_sim.core.hardware import Imperfections
@@ -35,12 +39,12 @@ ABLATION = {
 }
 
 
-def case_fields(case):
+def case_fields(case: str) -> tuple[str, ...]:
     """The imperfection fields of a case: ``'all'`` or a name of :data:`ABLATION`."""
     return tuple(IMPERFECTIONS) if case == 'all' else ABLATION[case]
 
 
-def imperfections(fields, seed, delay=None):
+def imperfections(fields: Iterable[str], seed: int, delay: float | None = None) -> Imperfections:
     """The :class:`Imperfections` with ``fields`` on, every draw from ``seed``.
 
     ``delay`` overrides the actuation delay [s] (for a period where 1 ms rounds to nothing).
@@ -51,7 +55,7 @@ def imperfections(fields, seed, delay=None):
     return Imperfections(seed=seed, **values)
 
 
-def run_pool(work, tasks, jobs):
+def run_pool(work: Callable[[Any], Any], tasks: Sequence[Any], jobs: int) -> list[Any]:
     """``[work(t) for t in tasks]`` over ``jobs`` forked worker processes, in order."""
     if jobs > 1:
         with multiprocessing.get_context('fork').Pool(jobs) as pool:
@@ -59,7 +63,7 @@ def run_pool(work, tasks, jobs):
     return [work(t) for t in tasks]
 
 
-def failure_key(reason):
+def failure_key(reason: str) -> str:
     """A failure reason with its numbers blanked, to count failures of one kind together."""
     key = ''.join('#' if c.isdigit() else c for c in reason).replace('#.#', '#')
     while '##' in key:
@@ -67,7 +71,7 @@ def failure_key(reason):
     return key
 
 
-def success_summary(runs, time_key):
+def success_summary(runs: Sequence[Mapping[str, Any]], time_key: str) -> dict[str, Any]:
     """Success count, rate, Wilson 95 % interval, grouped failures, spread of ``time_key``."""
     n = len(runs)
     ok = sum(r['success'] for r in runs)
@@ -85,19 +89,19 @@ def success_summary(runs, time_key):
     }
 
 
-def mean_sd(d, digits=2):
+def mean_sd(d: Mapping[str, Any], digits: int = 2) -> str:
     """``mean±sd`` of a :func:`spread` dict, ``-`` when empty."""
     return '-' if d['mean'] is None else f'{d["mean"]:.{digits}f}±{d["std"]:.{digits}f}'
 
 
-def rate_cell(s):
+def rate_cell(s: Mapping[str, Any]) -> str:
     """``ok/runs  rate% [lo, hi]`` of a :func:`success_summary`."""
     lo, hi = s['success_rate_95ci']
     return (f'{s["successes"]:>3}/{s["runs"]:<4} {100 * s["success_rate"]:5.1f}% '
             f'[{100 * lo:4.1f},{100 * hi:5.1f}]')
 
 
-def add_arguments(parser, params):
+def add_arguments(parser: argparse.ArgumentParser, params: str | os.PathLike) -> None:
     """The options every robustness script takes (``params``: the default parameter file)."""
     parser.add_argument('--runs', type=int, default=100, help='seeded runs per case (100)')
     parser.add_argument('--seed', type=int, default=1,
@@ -112,12 +116,14 @@ def add_arguments(parser, params):
     parser.add_argument('--figure', help='write a PNG of the outcomes per seed here')
 
 
-def cases_to_run(args):
+def cases_to_run(args: argparse.Namespace) -> list[str]:
     """The main case, then (``--ablate``) every other case of :data:`ABLATION`."""
     return [args.case] + ([c for c in ABLATION if c != args.case] if args.ablate else [])
 
 
-def run_case_into(report, key, work, tasks, jobs, summarise):
+def run_case_into(report: dict[str, Any], key: str, work: Callable[[Any], dict[str, Any]],
+                  tasks: Sequence[Any], jobs: int,
+                  summarise: Callable[[list[dict[str, Any]]], dict[str, Any]]) -> None:
     """Run ``tasks`` through ``work``; keep the runs and ``summarise(runs)`` under ``key``."""
     runs = run_pool(work, tasks, jobs)
     report['runs'][key] = runs
@@ -126,7 +132,7 @@ def run_case_into(report, key, work, tasks, jobs, summarise):
           flush=True)
 
 
-def print_failures(report, seeds, jobs):
+def print_failures(report: Mapping[str, Any], seeds: Sequence[int], jobs: int) -> None:
     for name, s in report['cases'].items():
         if s['failures']:
             print(f'\n{name}: failures')
@@ -135,19 +141,20 @@ def print_failures(report, seeds, jobs):
     print(f'\nseeds {seeds[0]}..{seeds[-1]}, {jobs} jobs, {report["wall_time_s"]:.0f} s')
 
 
-def machine_info():
+def machine_info() -> dict[str, Any]:
     return {'node': platform.node(), 'cpus': multiprocessing.cpu_count(),
             'python': platform.python_version()}
 
 
-def write_report(path, report):
+def write_report(path: str | os.PathLike, report: Mapping[str, Any]) -> None:
     path = pathlib.Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(report, indent=1) + '\n')
     print(f'wrote {path}')
 
 
-def plot_outcomes(report, time_key, ylabel, title, path):
+def plot_outcomes(report: Mapping[str, Any], time_key: str, ylabel: str, title: str,
+                  path: str | os.PathLike) -> None:
     """Per case, the seeds' ``time_key`` (dots) and failures (crosses at 0); a PNG."""
     import matplotlib
     matplotlib.use('Agg')

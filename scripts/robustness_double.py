@@ -19,10 +19,13 @@ delays by whole periods, and 1 ms would round to none.
 """
 
 import argparse
+from collections.abc import Iterable, Mapping
 import dataclasses
+import os
 import pathlib
 import sys
 import time
+from typing import Any
 
 import numpy as np
 from pendulum_control.core.double_controller import DoubleController
@@ -55,7 +58,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 DEFAULT_PARAMS = ROOT / 'ros_ws/src/pendulum_bringup/config/double.yaml'
 
 
-def load_setup(path):
+def load_setup(path: str | os.PathLike) -> dict[str, Any]:
     """Plant and controller settings of a double parameter file (as the nodes read them)."""
     doc = yaml.safe_load(pathlib.Path(path).read_text())
     plant = doc['plant']['ros__parameters']
@@ -70,7 +73,7 @@ def load_setup(path):
     }
 
 
-def initial_state(seed):
+def initial_state(seed: int) -> np.ndarray:
     rng = np.random.default_rng(seed)
     x = df.EQUILIBRIA['DD'].copy()
     x[0] = rng.uniform(-np.pi, np.pi)
@@ -79,7 +82,7 @@ def initial_state(seed):
     return x
 
 
-def run_chain(setup: dict, chain: str, fields, seed: int, hold: float) -> dict:
+def run_chain(setup: dict, chain: str, fields: Iterable[str], seed: int, hold: float) -> dict:
     """One chain from the seed's initial state with the imperfections ``fields``; a dict.
 
     The loop is the nodes' (:func:`run_closed_loop` with the controller node's core); a run
@@ -129,7 +132,7 @@ def _work(task):
     return run_chain(*task)
 
 
-def table(cases):
+def table(cases: Mapping[str, Mapping[str, Any]]) -> str:
     head = f'{"chain / case":<32} {"ok/runs":>8} {"rate":>6} {"95% CI":>13} {"t_target [s]":>14}'
     lines = [head, '-' * len(head)]
     for name, s in cases.items():
@@ -137,7 +140,7 @@ def table(cases):
     return '\n'.join(lines)
 
 
-def main(argv=None):
+def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     add_arguments(p, DEFAULT_PARAMS)
     p.add_argument('--chains', default='DD-UD-UU,DD-UD-LC-UU')

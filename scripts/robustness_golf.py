@@ -23,12 +23,14 @@ controller node reports it).
 """
 
 import argparse
-from collections.abc import Sequence
+from collections.abc import Iterable, Mapping, Sequence
 import dataclasses
 import math
+import os
 import pathlib
 import sys
 import time
+from typing import Any
 
 from pendulum_control.core.golf import GolfConfig
 from pendulum_control.core.golf_control import BallSensor, GolfController
@@ -60,7 +62,7 @@ DEFAULT_PARAMS = ROOT / 'ros_ws/src/pendulum_bringup/config/golf.yaml'
 HEAD_RATE_TOLERANCE = 0.10
 
 
-def load_setup(path):
+def load_setup(path: str | os.PathLike) -> dict[str, Any]:
     """Plant and controller settings of a golf parameter file (as the nodes read them)."""
     doc = yaml.safe_load(pathlib.Path(path).read_text())
     plant = doc['plant']['ros__parameters']
@@ -178,7 +180,7 @@ def _work(task):
     return run_shot(setup, fields, seed)
 
 
-def summarise(runs):
+def summarise(runs: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     n = len(runs)
     ok = sum(r['success'] for r in runs)
     lo, hi = wilson_interval(ok, n)
@@ -206,16 +208,17 @@ def summarise(runs):
     }
 
 
-def run_case(setup, fields, seeds, jobs):
+def run_case(setup: Mapping[str, Any], fields: Iterable[str], seeds: Iterable[int],
+             jobs: int) -> list[dict[str, Any]]:
     return run_pool(_work, [(setup, fields, s) for s in seeds], jobs)
 
 
-def fmt(s, key, unit='', digits=3):
+def fmt(s: Mapping[str, Any], key: str, unit: str = '', digits: int = 3) -> str:
     v = s[key]
     return '-' if v is None else f'{v:.{digits}f}{unit}'
 
 
-def table(cases):
+def table(cases: Mapping[str, Mapping[str, Any]]) -> str:
     head = (f'{"case":<20} {"ok/runs":>8} {"rate":>6} {"95% CI":>13} {"t_impact mean±sd [s]":>21} '
             f'{"head rate [rad/s]":>19} {"head speed [m/s]":>18} {"carry [m]":>16}')
     lines = [head, '-' * len(head)]
@@ -232,12 +235,12 @@ def table(cases):
     return '\n'.join(lines)
 
 
-def setup_abort(setup):
+def setup_abort(setup: Mapping[str, Any]) -> float:
     config = GolfConfig.from_dict(setup['golf'])
     return config.contact_window + config.park_margin
 
 
-def main(argv=None):
+def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     p.add_argument('--runs', type=int, default=100, help='seeded runs per case (default 100)')
     p.add_argument('--seed', type=int, default=1, help='first seed; runs use seed..seed+runs-1')

@@ -29,9 +29,12 @@ delays by whole periods, and 1 ms would round to none.
 """
 
 import argparse
+from collections.abc import Mapping, Sequence
+import os
 import pathlib
 import sys
 import time
+from typing import Any
 
 import numpy as np
 from pendulum_bringup.core.spherical_camera import CameraTipSensor, calibrate_commanded_grid
@@ -73,7 +76,7 @@ DEFAULT_PARAMS = ROOT / 'ros_ws/src/pendulum_bringup/config/spherical.yaml'
 SETTLED = 0.01  # [rad] "settled": both deviations stay within this after the time reported
 
 
-def load_setup(path):
+def load_setup(path: str | os.PathLike) -> dict[str, Any]:
     """Plant, camera, controller and orchestrator settings of a spherical parameter file."""
     doc = yaml.safe_load(pathlib.Path(path).read_text())
     section = lambda name: (doc.get(name) or {}).get('ros__parameters', {})  # noqa: E731
@@ -199,7 +202,7 @@ def _work(task):
     return run_balance(*task)
 
 
-def table(cases):
+def table(cases: Mapping[str, Mapping[str, Any]]) -> str:
     head = (f'{"case":<20} {"ok/runs":>8} {"rate":>6} {"95% CI":>13} {"settle [s]":>11} '
             f'{"max dev [mrad]":>15} {"rms dev [mrad]":>15}')
     lines = [head, '-' * len(head)]
@@ -210,7 +213,7 @@ def table(cases):
     return '\n'.join(lines)
 
 
-def summarise(runs):
+def summarise(runs: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     from pendulum_control.core.monte_carlo import spread
     s = success_summary(runs, 'settle_time_s')
     ok = [r for r in runs if r['success']]
@@ -220,7 +223,7 @@ def summarise(runs):
     return s
 
 
-def main(argv=None):
+def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     add_arguments(p, DEFAULT_PARAMS)
     args = p.parse_args(argv)

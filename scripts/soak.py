@@ -22,7 +22,10 @@ the watchdog. A trip after a reset would still be counted "at reset" and cleared
 reset; trips between a goal's acceptance and its result are "during swings".
 """
 
+from __future__ import annotations
+
 import argparse
+from collections.abc import Callable, Iterable, Mapping, Sequence
 import json
 import math
 import os
@@ -32,6 +35,7 @@ import re
 import sys
 import tempfile
 import time
+from typing import TYPE_CHECKING, Any
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 DEFAULT_PARAMS = ROOT / 'ros_ws/src/pendulum_bringup/config/golf.yaml'
@@ -43,8 +47,13 @@ PAGE = os.sysconf('SC_PAGE_SIZE')
 sys.path.insert(0, str(ROOT / 'tests'))
 from domains import claim_domain  # noqa: E402
 
+if TYPE_CHECKING:
+    from pendulum_bringup.processes import NodeProcess
+    from pendulum_msgs.msg import PlantStatus
+    from rclpy.context import Context
 
-def rss_kib(pid):
+
+def rss_kib(pid: int) -> int | None:
     """Resident set size of ``pid`` [KiB] (``VmRSS`` of /proc), or None if it is gone."""
     try:
         with open(f'/proc/{pid}/status') as f:
@@ -56,12 +65,13 @@ def rss_kib(pid):
     return None
 
 
-def loadavg():
+def loadavg() -> list[float]:
     with open('/proc/loadavg') as f:
         return [float(v) for v in f.read().split()[:3]]
 
 
-def memory_summary(samples, warmup_s):
+def memory_summary(samples: Sequence[Mapping[str, Any]],
+                   warmup_s: float) -> dict[str, dict[str, Any]]:
     """Growth of each process' RSS: first/last/max, and a least-squares slope after warm-up."""
     out = {}
     for name in samples[0]['rss_kib'] if samples else []:
@@ -89,7 +99,7 @@ RECORDER_LINE = re.compile(
     r'recorder: received (\d+), written (\d+), rejected (\d+), lost (\d+) -> (.*)')
 
 
-def parse_recorder_exit(text):
+def parse_recorder_exit(text: str) -> dict[str, Any] | None:
     found = RECORDER_LINE.findall(text)
     if not found:
         return None
@@ -98,7 +108,7 @@ def parse_recorder_exit(text):
             'lost': int(lost), 'files': [p.strip() for p in files.split(',')]}
 
 
-def bag_counts(files):
+def bag_counts(files: Iterable[str | os.PathLike]) -> dict[str, Any]:
     """Message count per file and per topic from the MCAP summaries (BagReader)."""
     from pendulum_bag.core.reader import BagReader
     total, topics, per_file = 0, {}, {}
@@ -119,7 +129,7 @@ def bag_counts(files):
 class Soak:
     """The soak's ROS side: action client, reset client, status subscriptions."""
 
-    def __init__(self, context):
+    def __init__(self, context: Context) -> None:
         from pendulum_common.qos import STATE_QOS
         from pendulum_msgs.action import GolfSwing
         from pendulum_msgs.msg import GolfStatus, PlantStatus
@@ -158,7 +168,8 @@ class Soak:
         except ValueError:
             pass
 
-    def spin_until(self, predicate, timeout, nodes=()):
+    def spin_until(self, predicate: Callable[[], bool], timeout: float,
+                   nodes: Sequence[NodeProcess] = ()) -> bool:
         end = time.monotonic() + timeout
         while not predicate():
             if time.monotonic() > end:
@@ -170,7 +181,8 @@ class Soak:
             self.executor.spin_once(timeout_sec=0.05)
         return True
 
-    def status_after(self, t_mono, timeout=2.0, nodes=()):
+    def status_after(self, t_mono: float, timeout: float = 2.0,
+                     nodes: Sequence[NodeProcess] = ()) -> PlantStatus | None:
         """The first /plant/status received after this call (``t_mono``: for the record)."""
         start = self.plant_status
 
@@ -179,14 +191,14 @@ class Soak:
         self.spin_until(fresh, timeout, nodes)
         return self.plant_status
 
-    def reset(self, nodes, timeout=10.0):
+    def reset(self, nodes: Sequence[NodeProcess], timeout: float = 10.0) -> Any:
         fut = self.reset_client.call_async(self.Reset.Request())
         if not self.spin_until(fut.done, timeout, nodes):
             raise TimeoutError('no answer from /plant/reset')
         return fut.result()
 
 
-def status_dict(msg):
+def status_dict(msg: PlantStatus | None) -> dict[str, Any] | None:
     if msg is None:
         return None
     return {k: getattr(msg, k) for k in (
@@ -195,7 +207,7 @@ def status_dict(msg):
         'fault', 'fault_reason')}
 
 
-def run(args):
+def run(args: argparse.Namespace) -> dict[str, Any]:
     from pendulum_bringup.core.session import recorder_missing
     from pendulum_bringup.experiment import GOLF_NODES
     from pendulum_bringup.processes import start_processes, stop_processes
@@ -409,7 +421,7 @@ def _mean_sd(xs):
     return {'n': len(xs), 'mean': m, 'std': sd, 'min': min(xs), 'max': max(xs)}
 
 
-def print_report(r):
+def print_report(r: Mapping[str, Any]) -> None:
     print('\n== soak ==')
     print(f'duration {r["wall_duration_s"]:.0f} s (requested {r["requested_duration_s"]:.0f} s), '
           f'load average 1 min: mean {r["loadavg"]["mean_1min"]}, max {r["loadavg"]["max_1min"]}')
@@ -439,7 +451,7 @@ def print_report(r):
         print(f'ERROR: {r["error"]}')
 
 
-def main(argv=None):
+def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     p.add_argument('--duration', type=float, default=1800.0, help='wall time [s] (default 1800)')
     p.add_argument('--params', default=str(DEFAULT_PARAMS), help='golf parameter file')
