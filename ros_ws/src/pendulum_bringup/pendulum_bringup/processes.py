@@ -141,7 +141,7 @@ def stop_processes(processes: Iterable[NodeProcess]) -> dict[str, int | None]:
 
     Returns
     -------
-    dict of str to int
+    dict of str to int or None
         Exit code per process name (None for one never started).
     """
     return {process.name: process.stop() for process in processes}

@@ -8,7 +8,7 @@ class BagError(Exception):
 
     Parameters
     ----------
-    path : str or None
+    path : str, os.PathLike or None
         The file concerned, shown before the message.
     message : str
         What went wrong, in one line.
