@@ -6,9 +6,20 @@ and the references they track, and answers the phase's arm acceleration, which t
 into a torque by partial feedback linearisation.
 """
 
+from __future__ import annotations
+
 import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import ArrayLike
 
 from pendulum_control.core import double_control as dc
+
+if TYPE_CHECKING:
+    from pendulum_sim.core.double_furuta import DoubleFurutaParams
+
+    from pendulum_control.core.double_transfer import DoubleConfig
 
 # The Down-Down hold: a slow PD brings the arm to the nearest multiple of 2 pi (its error
 # clipped, so a far arm returns slowly and does not swing the links up again) while a share of
@@ -36,7 +47,7 @@ class DoubleLaws:
         Link-1 reference tilt of the two-step rule at the last step [rad].
     """
 
-    def __init__(self, p, config) -> None:
+    def __init__(self, p: DoubleFurutaParams, config: DoubleConfig) -> None:
         self.p = p
         self.config = config
         self.lqr_ud = dc.lqr_at('UD', p)
@@ -46,14 +57,14 @@ class DoubleLaws:
         self.theta1_ref = 0.0
         self._near = False
 
-    def entered(self, phase: str, x) -> None:
+    def entered(self, phase: str, x: ArrayLike | None) -> None:
         """A new phase began at the state ``x``: a stabilising phase holds the arm where it is
         (at its nearest multiple of 2 pi); the two-step rule starts afresh."""
         if x is not None and phase.startswith('stabilize'):
             self.arm_ref = 2.0 * math.pi * round(x[0] / (2.0 * math.pi))
         self._near = False
 
-    def link2(self, x, alpha: float, drain: bool = False) -> float:
+    def link2(self, x: np.ndarray, alpha: float, drain: bool = False) -> float:
         """Two-step rule: near Up-Down the link-2 energy law, far from it the robust law.
 
         Both act through the robust link-1 law: near Up-Down its reference tilt of link 1 is
@@ -84,7 +95,7 @@ class DoubleLaws:
         self.theta1_ref = ref
         return self.robust(x, theta0_ref=self.arm_ref, theta1_ref=ref)
 
-    def acceleration(self, phase: str, x, alpha: float) -> float:
+    def acceleration(self, phase: str, x: np.ndarray, alpha: float) -> float:
         """The law of ``phase``: the arm acceleration [rad/s^2], saturated at ``v_max``.
 
         ``alpha``: the link-2 energy margin of the current leg [J].

@@ -34,6 +34,7 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pendulum_common.core.spec import (
     Specified,
     document_fields,
@@ -41,6 +42,7 @@ from pendulum_common.core.spec import (
     positive,
 )
 from pendulum_sim.core import double_furuta as df
+from pendulum_sim.core.double_furuta import DoubleFurutaParams
 
 from pendulum_control.core import double_control as dc
 from pendulum_control.core.double_laws import DoubleLaws
@@ -121,7 +123,8 @@ class DoubleConfig(Specified):
     kick_angle: float = positive(0.05, 'rad', '|theta2 - pi| below it, link 2 hanging: kick it')
 
 
-def parse_path(path, start=None, target=None):
+def parse_path(path: str | None, start: str | None = None,
+               target: str | None = None) -> list[str]:
     """Chain of equilibria from ``path`` (``'DD-UD-UU'``) or from ``start``/``target``.
 
     Raises
@@ -161,7 +164,7 @@ START_RATE_TOL = 3.0   # [rad/s] link-1 rate (link 2: LINK2_RATE_FACTOR times it
 LINK2_RATE_FACTOR = 2.0
 
 
-def classify(x, tol: float = 0.25, rate_tol: float = 1.5) -> str:
+def classify(x: ArrayLike, tol: float = 0.25, rate_tol: float = 1.5) -> str:
     """Name of the equilibrium ``x`` is near (any arm angle), or ``''``.
 
     Parameters
@@ -261,7 +264,7 @@ class DoubleTransfer:
         [s] how long the current target has been held without interruption.
     """
 
-    def __init__(self, p, config: DoubleConfig | None = None) -> None:
+    def __init__(self, p: DoubleFurutaParams, config: DoubleConfig | None = None) -> None:
         self.p = p
         self.config = config or DoubleConfig()
         self.laws = DoubleLaws(p, self.config)
@@ -304,7 +307,8 @@ class DoubleTransfer:
         return self._refused or self.machine.abort_reason or ''
 
     # -- control flow ----------------------------------------------------------------------
-    def start(self, t: float, x, path: str | None = None, target: str | None = None) -> None:
+    def start(self, t: float, x: ArrayLike, path: str | None = None,
+              target: str | None = None) -> None:
         """Begin the chain ``path`` (or the default one to ``target``) from the state ``x``.
 
         Raises
@@ -482,7 +486,7 @@ class DoubleTransfer:
         self._last_th2 = x[2]
 
     # -- one period ------------------------------------------------------------------------
-    def step(self, t: float, x) -> float:
+    def step(self, t: float, x: ArrayLike) -> float:
         """Motor torque [N m] answering the state ``x`` at time ``t`` [s]."""
         x = np.asarray(x, dtype=float)
         if self.phase in ('idle', 'aborted'):
