@@ -20,6 +20,13 @@ from std_msgs.msg import String
 PERIOD_NS = 1_500_000  # the plant's default period
 
 
+def node_env(ros_env):
+    # Over loopback UDP: Fast DDS's shared-memory transport may give up, silently, on a reader
+    # whose port stays full while its process is stopped (docs/recording.md), which is the
+    # middleware's limit, not the recorder's loss this test is about.
+    return {'ROS_DOMAIN_ID': str(ros_env.domain_id), 'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4'}
+
+
 def stamp_ns(stamp):
     return stamp.sec * 1_000_000_000 + stamp.nanosec
 
@@ -28,7 +35,7 @@ def stamp_ns(stamp):
 def test_a_stopped_recorder_holds_a_lockstep_shot_back_and_loses_nothing(ros_env, tmp_path):
     bag = tmp_path / 'starved.mcap'
     logs = tmp_path / 'logs'
-    domain = {'ROS_DOMAIN_ID': str(ros_env.domain_id)}
+    domain = node_env(ros_env)
     node = ros_env.node('starver')
     plant_status, impacts, recorder_status = [], [], []
     node.create_subscription(PlantStatus, 'plant/status', plant_status.append, STATE_QOS)
@@ -109,7 +116,7 @@ def test_a_recorder_that_lost_messages_says_so(ros_env, tmp_path):
     publisher keeps loses the oldest; it counts them per topic, live, in the file, on exit."""
     bag = tmp_path / 'lossy.mcap'
     logs = tmp_path / 'logs'
-    domain = {'ROS_DOMAIN_ID': str(ros_env.domain_id)}
+    domain = node_env(ros_env)
     node = ros_env.node('starver')
     plant_status, recorder_status = [], []
     node.create_subscription(PlantStatus, 'plant/status', plant_status.append, STATE_QOS)

@@ -7,12 +7,15 @@ SIGINT and SIGTERM end it cleanly with status 0.
 """
 
 from collections.abc import Callable
+import signal
 import sys
+import threading
 
 import rclpy
 from rclpy.exceptions import ParameterException
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
 try:  # the pybind11 error type of rcl (a malformed --params-file)
     from rclpy._rclpy_pybind11 import RCLError
@@ -29,7 +32,8 @@ def run_node(program: str, make_node: Callable[[], Node], args: list[str] | None
              start: Callable[[Node], None] | None = None,
              spin: Callable[[Executor, Node], None] | None = None,
              close: Callable[[Node, int], int] | None = None,
-             failures: tuple[type[BaseException], ...] = ()) -> int:
+             failures: tuple[type[BaseException], ...] = (),
+             deliver_before_shutdown: bool = False) -> int:
     """Initialise rclpy, build the node, optionally ``start(node)``, spin until shutdown.
 
     Parameters
@@ -51,14 +55,24 @@ def run_node(program: str, make_node: Callable[[], Node], args: list[str] | None
         recorder closes its file and reports what it wrote).
     failures : tuple of exception types
         Run-time failures of the node's own work: one line on stderr, exit status 1.
+    deliver_before_shutdown : bool
+        SIGINT and SIGTERM end the spin but leave the context valid until the node is
+        destroyed, so that it can still publish and wait for acknowledgements on its way out
+        (rclpy's own handlers shut the context down at once). Not with ``spin``.
 
     Returns
     -------
     int
         0, 1 (a failure), 2 (bad start-up input) or what ``close`` returns.
     """
+    stop = threading.Event()
     try:
-        rclpy.init(args=args)
+        if deliver_before_shutdown:
+            rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                signal.signal(sig, lambda *_: stop.set())
+        else:
+            rclpy.init(args=args)
     except RCLError as exc:
         print(f'{program}: error: {_one_line(exc)}', file=sys.stderr)
         return 2
@@ -73,7 +87,10 @@ def run_node(program: str, make_node: Callable[[], Node], args: list[str] | None
         if start is not None:
             start(node)
         executor.add_node(node)
-        if spin is None:
+        if deliver_before_shutdown:
+            while not stop.is_set():
+                executor.spin_once(timeout_sec=0.05)
+        elif spin is None:
             executor.spin()
         else:
             spin(executor, node)

@@ -32,6 +32,7 @@ and the status.
 """
 
 from collections.abc import Callable, Sequence
+import dataclasses
 import math
 import os
 import sys
@@ -42,10 +43,17 @@ from typing import Any
 
 import numpy as np
 from pendulum_common.node_main import run_node
-from pendulum_common.params import ParameterSpec, declare_all, validate_change
+from pendulum_common.params import (
+    ParameterSpec,
+    declare_all,
+    specs_from_dataclass,
+    validate_change,
+)
 from pendulum_common.qos import CLOCK_QOS, COMMAND_QOS, LATCHED_QOS, STATUS_PUBLISHER_QOS
 from pendulum_msgs.msg import GolfImpact, JointCommand, PlantStatus
 from pendulum_msgs.srv import Reset
+from rclpy.duration import Duration
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
@@ -56,6 +64,9 @@ from pendulum_sim.core.command_gate import CommandGate
 from pendulum_sim.core.hardware import Imperfections, SimulatedPlant
 from pendulum_sim.core.models import MODEL_MODULES, load_model, make_params
 from pendulum_sim.plant_loops import LOOPS, stamp_ns_of
+
+# How long an exiting plant waits for every subscriber to acknowledge the shot [s].
+SHOT_DELIVERY_TIMEOUT_S = 2.0
 
 PARAMETERS = [
     ParameterSpec('model', 'furuta', 'Plant model', choices=tuple(MODEL_MODULES),
@@ -84,18 +95,7 @@ PARAMETERS = [
     ParameterSpec('realtime_priority', 0, 'SCHED_FIFO priority of the loop thread (0: off; '
                   'falls back to normal scheduling where not permitted)', range=(0, 99)),
     ParameterSpec('cpu', -1, 'CPU to pin the loop thread to (-1: no affinity)', range=(-1, 1023)),
-    ParameterSpec('imperfections.encoder_counts', 0, 'Encoder counts per revolution (0: exact)',
-                  range=(0, 1 << 24)),
-    ParameterSpec('imperfections.position_noise_std', 0.0, 'Angle noise [rad]', range=(0.0, 1.0)),
-    ParameterSpec('imperfections.velocity_noise_std', 0.0, 'Rate noise [rad/s]',
-                  range=(0.0, 100.0)),
-    ParameterSpec('imperfections.actuation_delay', 0.0, 'Actuation delay [s]', range=(0.0, 1.0)),
-    ParameterSpec('imperfections.command_drop_probability', 0.0, 'Share of commands lost',
-                  range=(0.0, 0.99)),
-    ParameterSpec('imperfections.parameter_mismatch', 0.0, 'Relative spread of the true '
-                  'parameters around the nominal ones', range=(0.0, 0.5)),
-    ParameterSpec('imperfections.seed', 0, 'Seed of noise, drops and mismatch',
-                  range=(0, 2**31 - 1)),
+    *specs_from_dataclass(Imperfections, prefix='imperfections.'),
     ParameterSpec('ball.enabled', True, 'Tee up a golf ball (furuta model only)'),
     ParameterSpec('ball.position', 0.0, 'Base angle of the ball [rad]', range=(-math.pi, math.pi)),
     ParameterSpec('ball.window', 0.5, 'Contact window of the base angle [rad] (paper: 0.5)',
@@ -129,10 +129,8 @@ def build_rig(model: ModuleType, param: Callable[[str], Any],
     """
     overrides = {field: param(name) for name, field in model_param_names}
     params = make_params(model, param('parameter_set'), overrides)
-    imp = Imperfections(**{
-        key: param(f'imperfections.{key}') for key in (
-            'encoder_counts', 'position_noise_std', 'velocity_noise_std', 'actuation_delay',
-            'command_drop_probability', 'parameter_mismatch', 'seed')})
+    imp = Imperfections(**{f.name: param(f'imperfections.{f.name}')
+                           for f in dataclasses.fields(Imperfections)})
     n = len(model.JOINT_NAMES)
     x0 = np.asarray(model.default_initial_state(), dtype=float)
     pos, vel = list(param('initial_position')), list(param('initial_velocity'))
@@ -330,9 +328,21 @@ class PlantNode(LifecycleNode):
         self.zero_effort()
 
     def destroy_node(self) -> None:
-        """Stop the loop (the effort zeroed), then destroy the node."""
+        """Stop the loop (the effort zeroed), deliver the shot, then destroy the node."""
         self._stop_loop()
+        self._deliver_shot()
         return super().destroy_node()
+
+    def _deliver_shot(self) -> None:
+        # The shot is one latched sample: a subscriber that missed its first delivery (a
+        # recorder starved of CPU) gets it again only at the writer's next heartbeat, seconds
+        # later. A plant that exits meanwhile would take the shot with it.
+        if self.ball is None or not self.ball.hit:
+            return
+        try:
+            self.impact_pub.wait_for_all_acked(Duration(seconds=SHOT_DELIVERY_TIMEOUT_S))
+        except _rclpy.RCLError:  # the context is already shut down: nothing can be delivered
+            pass
 
     # -- commands, faults, services -------------------------------------------
     def on_command(self, msg: JointCommand) -> None:
@@ -485,7 +495,9 @@ def autostart(node: PlantNode) -> None:
 
 def main(args: list[str] | None = None) -> int:
     """Entry point of ``ros2 run pendulum_sim plant``."""
-    return run_node('plant', PlantNode, args, start=autostart)
+    # A signal stops the loop but keeps the context until the node is destroyed: the plant
+    # zeroes the effort and delivers the shot before it lets go.
+    return run_node('plant', PlantNode, args, start=autostart, deliver_before_shutdown=True)
 
 
 if __name__ == '__main__':

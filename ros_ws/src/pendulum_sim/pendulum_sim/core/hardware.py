@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
-from pendulum_common.core.spec import Specified, document_fields, field_spec, non_negative
+from pendulum_common.core.spec import Specified, document_fields, field_spec
 
 from .batch import coefficients, furuta_rk4_scalar
 from .integrate import rk4_step
@@ -58,17 +58,21 @@ class Imperfections(Specified):
     validated at construction.
     """
 
-    encoder_counts: int = field_spec(0, range=(0, None), description=(
+    encoder_counts: int = field_spec(0, range=(0, 1 << 24), description=(
         'Counts per revolution of every encoder (0: exact angles)'))
-    position_noise_std: float = non_negative(0.0, 'rad', 'White noise on measured angles')
-    velocity_noise_std: float = non_negative(0.0, 'rad/s', 'White noise on measured rates')
+    position_noise_std: float = field_spec(0.0, unit='rad', range=(0.0, 1.0), description=(
+        'White noise on measured angles'))
+    velocity_noise_std: float = field_spec(0.0, unit='rad/s', range=(0.0, 100.0), description=(
+        'White noise on measured rates'))
     actuation_delay: float = field_spec(0.0, unit='s', range=(0.0, 1.0), description=(
         'Delay between a command and its effect, rounded to whole periods'))
-    command_drop_probability: float = field_spec(0.0, range=(0.0, 1.0), open='high', description=(
+    # Below 1: a rig that loses every command is not a rig.
+    command_drop_probability: float = field_spec(0.0, range=(0.0, 0.99), description=(
         'Probability that a command is lost before it reaches the amplifier'))
-    parameter_mismatch: float = field_spec(0.0, range=(0.0, 1.0), open='high', description=(
+    # Half the nominal value at most: beyond, some parameters would come near zero.
+    parameter_mismatch: float = field_spec(0.0, range=(0.0, 0.5), description=(
         'Relative spread of the true physical parameters around the nominal ones'))
-    seed: int = field_spec(0, range=(0, None), description=(
+    seed: int = field_spec(0, range=(0, 2**31 - 1), description=(
         'Seed of every random draw (noise, drops, mismatch)'))
 
 
