@@ -76,13 +76,14 @@ class FieldSpec:
             return 'one of ' + ', '.join(self.choices)
         unit = f' {self.unit}' if self.unit else ''
         lo, hi = math.isfinite(self.low), math.isfinite(self.high)
+        low, high = _number(self.low), _number(self.high)
         if lo and hi:
-            return (f'in {"(" if self.low_open else "["}{self.low:g}, {self.high:g}'
+            return (f'in {"(" if self.low_open else "["}{low}, {high}'
                     f'{")" if self.high_open else "]"}{unit}')
         if lo:
-            return f'{">" if self.low_open else ">="} {self.low:g}{unit}'
+            return f'{">" if self.low_open else ">="} {low}{unit}'
         if hi:
-            return f'{"<" if self.high_open else "<="} {self.high:g}{unit}'
+            return f'{"<" if self.high_open else "<="} {high}{unit}'
         return 'finite' + (f' ({self.unit})' if self.unit else '')
 
     def contains(self, v: float) -> bool:
@@ -119,6 +120,11 @@ class FieldSpec:
         if not all(self.contains(v) for v in numbers_):
             return f'{name} must be {self.constraint()}; got {value!r}'
         return ''
+
+
+def _number(v: float) -> str:
+    """A bound as written: whole numbers in full (an encoder's 16777216 counts), others short."""
+    return str(int(v)) if float(v).is_integer() and abs(v) < 1e15 else f'{v:g}'
 
 
 def _as_numbers(value: Any) -> list[float] | None:
