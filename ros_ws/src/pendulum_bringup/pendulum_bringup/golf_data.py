@@ -139,14 +139,13 @@ class GolfData:
         fig, axes = plt.subplots(3, 1, figsize=(7, 6), sharex=True)
         ts = np.asarray(self.status_t) - (self.t[0] if self.t else 0.0)
         rho = np.asarray(self.rho) if self.rho else np.zeros((0, 3))
-        labels = [r'$\rho_1$ energy (normalised)', r'$\rho_2$ base error (normalised)',
-                  r'$\rho_3$ base rate error (normalised)']
+        labels = [r'$\rho_1$ energy', r'$\rho_2$ base', r'$\rho_3$ base rate']
         for i, ax in enumerate(axes):
             ax.plot(ts, rho[:, i] if len(rho) else [], lw=0.8)
             ax.set(ylabel=labels[i])
             mark(ax)
             ax.grid(alpha=0.3)
-        axes[0].set_title(r'Fig. 5: regulation errors $\rho_1, \rho_2, \rho_3$')
+        axes[0].set_title(r'Fig. 5: regulation errors $\rho_1, \rho_2, \rho_3$ (normalised)')
         axes[-1].set(xlabel='time [s]')
         save(fig, 'fig05_rho.png')
 
