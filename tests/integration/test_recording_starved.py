@@ -21,9 +21,9 @@ PERIOD_NS = 1_500_000  # the plant's default period
 
 
 def node_env(ros_env):
-    # Over loopback UDP: Fast DDS's shared-memory transport may give up, silently, on a reader
-    # whose port stays full while its process is stopped (docs/recording.md), which is the
-    # middleware's limit, not the recorder's loss this test is about.
+    # Over loopback UDP: a writer may give up, silently, a reader whose process stays stopped
+    # for seconds, far more often over Fast DDS's shared-memory transport (docs/recording.md,
+    # measured there); that is the middleware's limit, not a loss of the recorder's own.
     return {'ROS_DOMAIN_ID': str(ros_env.domain_id), 'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4'}
 
 
