@@ -208,18 +208,17 @@ def status_dict(msg: PlantStatus | None) -> dict[str, Any] | None:
 
 
 def run(args: argparse.Namespace) -> dict[str, Any]:
-    from pendulum_bringup.core.session import recorder_missing
-    from pendulum_bringup.experiment import GOLF_NODES
+    from pendulum_bringup.core.session import PLANT_AND_CONTROLLER, recorder_missing
     from pendulum_bringup.processes import start_processes, stop_processes
     import rclpy
 
     bag = pathlib.Path(args.bag)
     log_dir = pathlib.Path(args.log_dir or tempfile.mkdtemp(prefix='pendulum-soak-'))
     started_wall = time.time()
-    specs = GOLF_NODES
+    specs = PLANT_AND_CONTROLLER
     if args.watchdog_timeout:
         specs = [s.with_args('-p', f'watchdog_timeout:={args.watchdog_timeout}')
-                 if s.name == 'plant' else s for s in GOLF_NODES]
+                 if s.name == 'plant' else s for s in PLANT_AND_CONTROLLER]
     nodes = start_processes(specs, args.params, 'realtime', log_dir, record=bag)
     pids = {n.name: n.process.pid for n in nodes}
     context = rclpy.Context()

@@ -117,7 +117,6 @@ class Recorder:
         self._queue_depth = int(queue_depth)
         self._warned = set()
         self._subscriptions = {}
-        self._callbacks = {}
         self.subscribed = {}
         self.writer = BagWriter(
             output, compression=compression, chunk_size=chunk_size,
@@ -188,9 +187,9 @@ class Recorder:
                 continue
             qos = profile_to_rclpy(qos_mod.merge_offered(offered, depth=self._queue_depth))
             events = SubscriptionEventCallbacks(message_lost=self._make_lost_callback(topic))
-            self._callbacks[topic] = self._make_callback(topic)
             self._subscriptions[topic] = self._node.create_subscription(
-                msg_class, topic, self._callbacks[topic], qos, raw=True, event_callbacks=events)
+                msg_class, topic, self._make_callback(topic), qos, raw=True,
+                event_callbacks=events)
             self.subscribed[topic] = type_name
             self._node.get_logger().info(f'recording {topic} [{type_name}]')
 
@@ -229,7 +228,7 @@ class Recorder:
         states of a plant stopped just before the recorder). An executor may still be taking
         from the same subscriptions on another thread; the writer serialises both.
         """
-        for topic, sub in self._subscriptions.items():
+        for sub in self._subscriptions.values():
             while True:
                 try:
                     with sub.handle:
@@ -238,7 +237,7 @@ class Recorder:
                     break
                 if taken is None:
                     break
-                self._callbacks[topic](*taken)
+                sub.callback(*taken)
 
     def counts(self) -> dict[str, Any]:
         """Counters of the writer (``lost`` per topic among them), the subscribed topics, and

@@ -21,7 +21,7 @@ from pendulum_msgs.msg import DoubleTransferStatus
 from sensor_msgs.msg import JointState
 
 from pendulum_bringup.core.session import (
-    NodeSpec,
+    PLANT_AND_CONTROLLER,
     phase_changes,
     phase_durations,
 )
@@ -31,10 +31,6 @@ if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
 DEFAULT_PATH = 'DD-UD-UU'
-NODES = (
-    NodeSpec('plant', 'pendulum_sim', 'plant', ('-p', 'clock_mode:={clock}')),
-    NodeSpec('controller', 'pendulum_control', 'controller'),
-)
 RECORDED = ('/joint_states', '/controller/status')
 
 
@@ -42,7 +38,7 @@ class DoubleExperiment(Experiment):
     """One chain: a ``StateTransfer`` goal; the states (for the figure) and the phases."""
 
     name = 'double'
-    nodes = NODES
+    nodes = PLANT_AND_CONTROLLER
 
     def __init__(self, args: argparse.Namespace, params: dict) -> None:
         super().__init__(args, params)

@@ -19,8 +19,6 @@ import sys
 
 import yaml
 
-from pendulum_bringup.core.session import NodeSpec
-
 # Experiment name -> 'module:class' of its pendulum_bringup.session.Experiment.
 RUNNERS = {
     'golf': 'pendulum_bringup.golf_run:GolfExperiment',
@@ -112,13 +110,6 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     print(json.dumps(summary, indent=2))
     return 0 if summary.get('success') else 1
-
-
-# The golf nodes, for scripts that start them themselves (scripts/soak.py).
-GOLF_NODES = [
-    NodeSpec('plant', 'pendulum_sim', 'plant', ('-p', 'clock_mode:={clock}')),
-    NodeSpec('controller', 'pendulum_control', 'controller'),
-]
 
 
 if __name__ == '__main__':

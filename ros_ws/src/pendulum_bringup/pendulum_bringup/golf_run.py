@@ -16,7 +16,7 @@ from pendulum_msgs.action import GolfSwing
 from pendulum_msgs.msg import GolfImpact, GolfStatus
 from sensor_msgs.msg import JointState
 
-from pendulum_bringup.core.session import NodeSpec, finite_or
+from pendulum_bringup.core.session import PLANT_AND_CONTROLLER, finite_or
 from pendulum_bringup.golf_data import GolfData
 from pendulum_bringup.session import Experiment, ExperimentSession
 
@@ -26,10 +26,6 @@ PAPER = {
     'pre_impact_state': [-6.306, 3.203, 2.645, 35.081],
     'post_impact_state': [-6.302, 3.238, 2.536, 23.562],
 }
-NODES = (
-    NodeSpec('plant', 'pendulum_sim', 'plant', ('-p', 'clock_mode:={clock}')),
-    NodeSpec('controller', 'pendulum_control', 'controller'),
-)
 RECORDED = ('/joint_states', '/controller/status', '/golf/impact')
 
 
@@ -37,7 +33,7 @@ class GolfExperiment(Experiment):
     """The golf shot: a ``GolfSwing`` goal; the data for the figures kept in a :class:`GolfData`."""
 
     name = 'golf'
-    nodes = NODES
+    nodes = PLANT_AND_CONTROLLER
 
     def attach(self, session: ExperimentSession) -> None:
         self.data = GolfData()

@@ -27,7 +27,6 @@ from pendulum_common.rt_wait import SubscriptionWaiter
 class ExclusiveSubscription:
     """One subscription of a node, taken from its executor while a thread takes its messages.
 
-    Usable as a context manager (``with ExclusiveSubscription(node, sub) as waiter:``).
     Acquiring twice, or releasing what was not acquired, does nothing.
 
     Parameters
@@ -72,9 +71,3 @@ class ExclusiveSubscription:
                 self.node.add_waitable(handler)
             self._event_handlers = []
             self.node._wake_executor()
-
-    def __enter__(self) -> SubscriptionWaiter:
-        return self.acquire()
-
-    def __exit__(self, *exc_info) -> None:
-        self.release()

@@ -10,8 +10,8 @@ writes the specs of a model or controller dataclass from its field metadata
 
 from __future__ import annotations
 
-from collections.abc import Callable, Container, Iterable
-from dataclasses import dataclass, field
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
 import math
 from typing import TYPE_CHECKING, Any
 
@@ -46,7 +46,6 @@ class ParameterSpec:
     read_only: bool = False
     runtime: bool = False
     vector: bool = False
-    extra: dict = field(default_factory=dict)
     constraints: str = ''
 
     def descriptor(self) -> ParameterDescriptor:
@@ -92,8 +91,8 @@ def _int64(v):
     return int(v)
 
 
-def specs_from_dataclass(cls: type, prefix: str = '', read_only: bool = False,
-                         runtime: bool = False) -> list[ParameterSpec]:
+def specs_from_dataclass(cls: type, prefix: str = '',
+                         read_only: bool = False) -> list[ParameterSpec]:
     """One :class:`ParameterSpec` per specified field of a dataclass (see ``core.spec``).
 
     Parameters
@@ -102,7 +101,7 @@ def specs_from_dataclass(cls: type, prefix: str = '', read_only: bool = False,
         A dataclass whose fields carry :func:`pendulum_common.core.spec.field_spec` metadata.
     prefix : str, optional
         Prepended to every field name (``'golf.'``).
-    read_only, runtime : bool, optional
+    read_only : bool, optional
         Applied to every spec.
 
     Returns
@@ -122,7 +121,7 @@ def specs_from_dataclass(cls: type, prefix: str = '', read_only: bool = False,
         out.append(ParameterSpec(
             prefix + name, default, description,
             range=(spec.low, spec.high) if spec.bounded else None,
-            choices=spec.choices, read_only=read_only, runtime=runtime,
+            choices=spec.choices, read_only=read_only,
             constraints=spec.constraint()))
     return out
 
@@ -142,10 +141,15 @@ def declare_all(node: Node, specs: Iterable[ParameterSpec]) -> None:
 
 
 def validate_change(specs: Iterable[ParameterSpec], params: Iterable[Parameter],
-                    configured: bool, runtime_names: Container[str],
+                    configured: bool,
                     apply: Callable[[str, Any], object] | None = None) -> SetParametersResult:
-    """Answer a ``set_parameters`` request: refuse with a reason, or accept and apply."""
+    """Answer a ``set_parameters`` request: refuse with a reason, or accept and apply.
+
+    Once ``configured``, only the specs marked ``runtime`` may change; ``apply(name, value)``
+    is called for each of them that does.
+    """
     by_name = {s.name: s for s in specs}
+    runtime_names = {s.name for s in by_name.values() if s.runtime}
     for p in params:
         spec = by_name.get(p.name)
         if spec is None:

@@ -25,7 +25,7 @@ import threading
 import time
 from typing import TYPE_CHECKING
 
-from builtin_interfaces.msg import Time as TimeMsg
+from pendulum_common.core.stamps import set_from_nanoseconds, to_nanoseconds
 from pendulum_common.exclusive import ExclusiveSubscription
 from pendulum_common.qos import LOCKSTEP_STREAM_QOS, STREAM_PUBLISHER_QOS
 from pendulum_common.timing import (
@@ -60,21 +60,11 @@ HOLD_BACK_POLL_NS = 50_000_000
 REOFFER_S = 0.1
 
 
-def stamp_ns_of(stamp: TimeMsg) -> int:
-    """A ``builtin_interfaces/Time`` in nanoseconds."""
-    return stamp.sec * 1_000_000_000 + stamp.nanosec
-
-
-def stamp_from_ns(ns: int) -> TimeMsg:
-    """A stamp [ns] as a ``builtin_interfaces/Time``."""
-    return TimeMsg(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))
-
-
 def impact_message(shot: ShotEvent, stamp_ns: int) -> GolfImpact:
     """``golf/impact`` of a shot at plant time ``stamp_ns``."""
     imp, flight = shot.impact, shot.flight
     msg = GolfImpact()
-    msg.header.stamp = stamp_from_ns(stamp_ns)
+    set_from_nanoseconds(msg.header.stamp, stamp_ns)
     msg.header.frame_id = 'world'
     msg.pre_state = [float(v) for v in imp.pre_state]
     msg.post_state = [float(v) for v in imp.post_state]
@@ -191,7 +181,7 @@ class PlantLoop:
         reading = plant.hw.read()
         msg = self._joint_msg
         stamp = msg.header.stamp
-        stamp.sec, stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+        set_from_nanoseconds(stamp, stamp_ns)
         msg.position = reading.position.tolist()
         msg.velocity = reading.velocity.tolist()
         msg.effort = reading.effort.tolist()
@@ -309,17 +299,15 @@ class RealtimeLoop(PlantLoop):
         self._deadline += period
         return True
 
-    def _take_commands(self) -> int:
-        """Hand every waiting command to the node; return how many."""
-        n = 0
+    def _take_commands(self) -> None:
+        """Hand every waiting command to the node."""
         waiter, trace, on_command = self._waiter, self._trace, self.plant.on_command
         while True:
             msg = waiter.take()
             if msg is None:
-                return n
-            n += 1
+                return
             if trace is not None:
-                trace.command(stamp_ns_of(msg.state_stamp))
+                trace.command(to_nanoseconds(msg.state_stamp))
             on_command(msg)
 
     def _await_commands(self, until_ns: int) -> None:
@@ -366,7 +354,7 @@ class LockstepLoop(PlantLoop):
                 return False
             stamp_ns = plant.ticks * self.period_ns
             clock = self._clock_msg.clock
-            clock.sec, clock.nanosec = divmod(stamp_ns, 1_000_000_000)
+            set_from_nanoseconds(clock, stamp_ns)
             self._publish_held_back(self._clock_pub, self._clock_msg)
             self._publish_held_back(plant.joint_pub, self.state_message(stamp_ns))
             latched = gate.latched

@@ -42,6 +42,7 @@ from types import ModuleType
 from typing import Any
 
 import numpy as np
+from pendulum_common.core.stamps import to_nanoseconds
 from pendulum_common.node_main import run_node
 from pendulum_common.params import (
     ParameterSpec,
@@ -63,7 +64,7 @@ from pendulum_sim.core.ball_station import BallStation, ShotEvent
 from pendulum_sim.core.command_gate import CommandGate
 from pendulum_sim.core.hardware import Imperfections, SimulatedPlant
 from pendulum_sim.core.models import MODEL_MODULES, load_model, make_params
-from pendulum_sim.plant_loops import LOOPS, stamp_ns_of
+from pendulum_sim.plant_loops import LOOPS
 
 # How long an exiting plant waits for every subscriber to acknowledge the shot [s].
 SHOT_DELIVERY_TIMEOUT_S = 2.0
@@ -105,7 +106,6 @@ PARAMETERS = [
     ParameterSpec('ball.flight_model', 'davies', 'Aerodynamic coefficients of the flight',
                   choices=('davies', 'bearman_harvey', 'smits_smith', 'ferguson2022')),
 ]
-RUNTIME = {p.name for p in PARAMETERS if p.runtime}
 
 
 def build_rig(model: ModuleType, param: Callable[[str], Any],
@@ -234,7 +234,7 @@ class PlantNode(LifecycleNode):
 
     # -- parameters -------------------------------------------------------
     def _on_set_parameters(self, params):
-        return validate_change(PARAMETERS, params, self.hw is not None, RUNTIME,
+        return validate_change(PARAMETERS, params, self.hw is not None,
                                apply=self._apply_runtime)
 
     def _apply_runtime(self, name, value):
@@ -350,7 +350,7 @@ class PlantNode(LifecycleNode):
         with self.lock:
             if self.hw is None:
                 return
-            verdict = self.gate.offer(msg.effort, stamp_ns_of(msg.state_stamp), time.monotonic())
+            verdict = self.gate.offer(msg.effort, to_nanoseconds(msg.state_stamp), time.monotonic())
             if verdict.accepted:
                 self.lock.notify_all()
             elif verdict.new_reason:
@@ -416,11 +416,13 @@ class PlantNode(LifecycleNode):
         if effort is not None:
             hw.write(effort)
             self.loop_counts['dropped'] = hw.dropped
-        x_prev = hw.x.copy()
-        t_prev = hw.t
+        sensing = self.ball is not None and not self.ball.hit
+        if sensing:  # the contact check needs the state before the period
+            x_prev = hw.x.copy()
+            t_prev = hw.t
         hw.advance()
         self._tick += 1
-        if self.ball is not None and not self.ball.hit:
+        if sensing:
             shot = self.ball.check(t_prev, x_prev, hw.x, hw.period)
             if shot is not None:
                 hw.set_state(shot.impact.post_state)

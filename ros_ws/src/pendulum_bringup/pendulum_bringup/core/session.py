@@ -41,6 +41,14 @@ class NodeSpec(NamedTuple):
         return self._replace(ros_args=(*self.ros_args, *extra))
 
 
+# The nodes of the golf and double experiments: the plant (its clock mode from the command line)
+# and the controller.
+PLANT_AND_CONTROLLER = (
+    NodeSpec('plant', 'pendulum_sim', 'plant', ('-p', 'clock_mode:={clock}')),
+    NodeSpec('controller', 'pendulum_control', 'controller'),
+)
+
+
 def recorder_spec(output: str | pathlib.Path) -> NodeSpec:
     """The recorder writing every topic to ``output`` (its section of the parameter file too)."""
     return NodeSpec('recorder', 'pendulum_bag', 'recorder', ('-p', f'output:={output}'))

@@ -26,3 +26,10 @@ def to_seconds(stamp: Any) -> float:
 def to_nanoseconds(stamp: Any) -> int:
     """A stamp as integer nanoseconds, exact [ns]."""
     return stamp.sec * NS_PER_S + stamp.nanosec
+
+
+def set_from_nanoseconds(stamp: Any, ns: int) -> Any:
+    """Write ``ns`` [ns] into ``stamp``'s ``sec`` and ``nanosec`` in place (no new message on a
+    hot path); returns ``stamp``."""
+    stamp.sec, stamp.nanosec = divmod(int(ns), NS_PER_S)
+    return stamp

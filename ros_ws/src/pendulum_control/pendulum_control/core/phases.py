@@ -89,10 +89,6 @@ class PhaseMachine:
         """True in a final phase (done or aborted)."""
         return self.phase in self.final
 
-    def can_enter(self, target: str) -> bool:
-        """Whether the table allows the move from the current phase to ``target``."""
-        return target in self.table[self.phase]
-
     def enter(self, t: float, target: str, reason: str) -> None:
         """Move to ``target`` at plant time ``t`` [s], logging ``reason``.
 

@@ -21,6 +21,7 @@ import threading
 from typing import TYPE_CHECKING
 
 import numpy as np
+from pendulum_common.core.stamps import to_seconds
 from pendulum_common.params import (
     ConfigParameters,
     ParameterSpec,
@@ -47,7 +48,7 @@ PARAMETERS = [
     ParameterSpec('parameter_set', '', "Controller's nominal model parameter set ('' = default)",
                   read_only=True),
     ParameterSpec('hold_time', 5.0, 'Result once the target has been held this long [s]',
-                  range=(0.0, 600.0)),
+                  range=(0.0, 600.0), runtime=True),
     ParameterSpec('autostart_path', '', "Start this chain at once ('' = wait for a goal)",
                   read_only=True),
 ]
@@ -99,14 +100,9 @@ class DoubleTransferExperiment:
         """A transfer has started: every state is answered from now on."""
         return self.core.armed
 
-    @property
-    def _goal_t0(self) -> float:
-        return self.core.t_start
-
     # -- parameters ------------------------------------------------------------------------
     def _on_set_parameters(self, params):
-        result = validate_change(PARAMETERS, params, configured=True,
-                                 runtime_names={'hold_time'})
+        result = validate_change(PARAMETERS, params, configured=True)
         if not result.successful:
             return result
         config, result = self._config.change(
@@ -119,7 +115,7 @@ class DoubleTransferExperiment:
     def _on_state(self, msg: JointState) -> None:
         if len(msg.position) < 3 or len(msg.velocity) < 3:
             return
-        t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        t = to_seconds(msg.header.stamp)
         with self._lock:
             self._last_t = t
             core = self.core
@@ -201,7 +197,7 @@ class DoubleTransferExperiment:
             res.path_taken = m.path_taken
             res.success = (m.phase != 'aborted' and bool(m.chain) and m.leg >= len(m.chain) - 1
                            and not handle.is_cancel_requested)
-            res.time = float((self._last_t or 0.0) - self._goal_t0)
+            res.time = float((self._last_t or 0.0) - self.core.t_start)
             res.hold_time = float(m.hold_time)
             res.final_phase = m.phase
             res.message = (f'{"-".join(m.chain)}: phase {m.phase}, held {m.hold_time:.2f} s'

@@ -16,6 +16,7 @@ import math
 import threading
 from typing import TYPE_CHECKING
 
+from pendulum_common.core.stamps import to_seconds
 from pendulum_common.params import (
     ConfigParameters,
     ParameterSpec,
@@ -43,7 +44,8 @@ PARAMETERS = [
     ParameterSpec('autostart', False, 'Start a swing at once (without an action goal)',
                   read_only=True),
     ParameterSpec('result_after_impact', 2.0, 'Report the swing result this long after the '
-                  'impact if follow-through has not finished [s]', range=(0.0, 60.0)),
+                  'impact if follow-through has not finished [s]', range=(0.0, 60.0),
+                  runtime=True),
 ]
 
 
@@ -95,8 +97,7 @@ class GolfExperiment:
 
     # -- parameters ----------------------------------------------------------
     def _on_set_parameters(self, params):
-        result = validate_change(PARAMETERS, params, configured=True,
-                                 runtime_names={'result_after_impact'})
+        result = validate_change(PARAMETERS, params, configured=True)
         if not result.successful:
             return result
         config, result = self._config.change(
@@ -110,21 +111,6 @@ class GolfExperiment:
     def machine(self) -> GolfSwing:
         """The swing's phase machine (:class:`~pendulum_control.core.golf.GolfSwing`)."""
         return self.controller.swing
-
-    # The swing's time origin and its impact, as the result reports them.
-    @property
-    def _t0(self):
-        return self.controller.t0
-
-    @property
-    def _impact_t(self):
-        impact = self.controller.impact
-        return None if impact is None else impact.t
-
-    @property
-    def _impact_msg(self):
-        impact = self.controller.impact
-        return None if impact is None else impact.source
 
     def _arm(self, config):
         with self._lock:
@@ -171,7 +157,7 @@ class GolfExperiment:
             if len(msg.position) < 2 or len(msg.velocity) < 2:
                 return
             stamp = msg.header.stamp
-            t = stamp.sec + stamp.nanosec * 1e-9
+            t = to_seconds(stamp)
             with self._lock:
                 self._last_state_t = t
                 if not self.armed:
@@ -238,7 +224,7 @@ class GolfExperiment:
         with self._lock:
             if not self.armed:
                 return
-            t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+            t = to_seconds(msg.header.stamp)
             self.controller.notify(Impact(t, tuple(msg.pre_state), tuple(msg.post_state), msg))
 
     def _publish_status(self, stamp):
@@ -298,7 +284,7 @@ class GolfExperiment:
 
     def _result(self):
         with self._lock:
-            machine, impact = self.machine, self._impact_msg
+            machine, impact = self.machine, self.controller.impact
             result = GolfSwingAction.Result()
             if impact is None:
                 result.success = False
@@ -307,14 +293,15 @@ class GolfExperiment:
             result.success = machine.phase != 'aborted'
             result.message = (f'impact; phase {machine.phase}'
                               + (f' ({machine.abort_reason})' if machine.abort_reason else ''))
-            result.time_to_impact = self._impact_t - self._t0
-            result.pre_impact_state = list(impact.pre_state)
-            result.post_impact_state = list(impact.post_state)
-            result.head_speed = impact.head_speed
-            result.ball_speed = impact.ball_speed
-            result.launch_angle = impact.launch_angle
-            result.spin = impact.spin
-            result.carry = impact.carry
-            result.apex = impact.apex
+            result.time_to_impact = self.controller.time_to_impact
+            shot = impact.source  # the plant's golf/impact message
+            result.pre_impact_state = list(shot.pre_state)
+            result.post_impact_state = list(shot.post_state)
+            result.head_speed = shot.head_speed
+            result.ball_speed = shot.ball_speed
+            result.launch_angle = shot.launch_angle
+            result.spin = shot.spin
+            result.carry = shot.carry
+            result.apex = shot.apex
             return result
 

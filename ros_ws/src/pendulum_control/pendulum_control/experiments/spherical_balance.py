@@ -28,6 +28,7 @@ import time
 from typing import TYPE_CHECKING
 
 from geometry_msgs.msg import PointStamped
+from pendulum_common.core.stamps import to_seconds
 from pendulum_common.params import ParameterSpec, declare_all, specs_from_dataclass
 from pendulum_common.qos import COMMAND_PUBLISHER_QOS, STATE_QOS, STATUS_PUBLISHER_QOS
 from pendulum_msgs.msg import JointCommand, SphericalBalanceStatus
@@ -160,7 +161,7 @@ class SphericalBalanceExperiment:
         return response
 
     def _on_tip(self, msg):
-        t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        t = to_seconds(msg.header.stamp)
         with self._lock:
             self.core.notify(TipMeasurement(t, (msg.point.x, msg.point.y)))
             self._newest_tip = max(self._newest_tip, t)
@@ -185,7 +186,7 @@ class SphericalBalanceExperiment:
         if held is None:
             return
         msg, since = held
-        t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        t = to_seconds(msg.header.stamp)
         timed_out = time.monotonic() - since > self.sync_timeout
         if self._tip_ready(t) or timed_out:
             if timed_out:
@@ -197,7 +198,7 @@ class SphericalBalanceExperiment:
         if len(msg.position) != len(spherical_scara.JOINT_NAMES):
             return  # not a spherical plant's state
         if self.camera_sync > 0 and self.core.armed:
-            t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+            t = to_seconds(msg.header.stamp)
             if self._held is not None:   # a newer state: the plant moved on (realtime)
                 self._held = None
             if not self._tip_ready(t):
@@ -206,7 +207,7 @@ class SphericalBalanceExperiment:
         self._answer(msg)
 
     def _answer(self, msg):
-        t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        t = to_seconds(msg.header.stamp)
         with self._lock:
             commanding = self.core.armed
             before = self.core.phase
