@@ -6,6 +6,7 @@ the plant has been held back by it (its keep-all state stream full), at least 2 
 """
 
 import json
+import pathlib
 import signal
 import time
 
@@ -21,10 +22,15 @@ PERIOD_NS = 1_500_000  # the plant's default period
 
 
 def node_env(ros_env):
-    # Over loopback UDP: a writer may give up, silently, a reader whose process stays stopped
-    # for seconds, far more often over Fast DDS's shared-memory transport (docs/recording.md,
-    # measured there); that is the middleware's limit, not a loss of the recorder's own.
-    return {'ROS_DOMAIN_ID': str(ros_env.domain_id), 'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4'}
+    # The recorder is stopped until the plant has got 5000 states ahead of it: 20 s or more on a
+    # loaded machine, beyond Fast DDS's default participant lease (20 s), after which the other
+    # participants declare the recorder gone and deliver it nothing more (docs/recording.md).
+    # The shipped long-lease profile lets it be stopped that long.
+    from ament_index_python.packages import get_package_share_directory
+    profile = pathlib.Path(get_package_share_directory('pendulum_bag'),
+                           'config', 'fastdds_long_lease.xml')
+    return {'ROS_DOMAIN_ID': str(ros_env.domain_id),
+            'FASTRTPS_DEFAULT_PROFILES_FILE': str(profile)}
 
 
 def stamp_ns(stamp):

@@ -9,6 +9,7 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config', ['config/fastdds_long_lease.xml']),
     ],
     install_requires=['setuptools', 'mcap>=1.5', 'mcap-ros2-support', 'zstandard', 'PyYAML'],
     zip_safe=True,

@@ -3,15 +3,19 @@
 Out-of-range or mistyped parameters, unknown names and unreadable parameter
 files end the process with exit status 2 and ``<exe>: error: <reason>`` on
 stderr; a failure of the node's own work (a recording that cannot be written) with status 1;
-SIGINT and SIGTERM end it cleanly with status 0.
+SIGINT and SIGTERM end it cleanly with status 0. A node on its way out first waits, for
+at most :data:`FLUSH_TIMEOUT_S`, until every reliable reader has acknowledged what its
+publishers sent (:func:`flush_publishers`).
 """
 
 from collections.abc import Callable
 import signal
 import sys
 import threading
+import time
 
 import rclpy
+from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -23,6 +27,39 @@ except ImportError:  # pragma: no cover - other rclpy builds
     RCLError = RuntimeError
 
 
+# How long a node on its way out waits for its readers' acknowledgements [s]. A reader that
+# fell behind (a recorder starved of CPU, or stopped and let go) gets what it misses only from
+# the writer's history by repair; a writer that exits first takes the rest with it, silently.
+FLUSH_TIMEOUT_S = 5.0
+
+
+def flush_publishers(node: Node, timeout_s: float = FLUSH_TIMEOUT_S) -> list[str]:
+    """Wait until every reliable reader has acknowledged each publisher of ``node``.
+
+    Parameters
+    ----------
+    node : Node
+        Its context must still be valid.
+    timeout_s : float
+        Shared by all the publishers [s].
+
+    Returns
+    -------
+    list of str
+        Topics some reader had not acknowledged in time (best-effort publishers never wait).
+    """
+    deadline = time.monotonic() + timeout_s
+    behind = []
+    for publisher in list(node.publishers):
+        remaining = max(0.0, deadline - time.monotonic())
+        try:
+            if not publisher.wait_for_all_acked(Duration(nanoseconds=int(remaining * 1e9))):
+                behind.append(publisher.topic_name)
+        except RCLError:  # destroyed meanwhile, or the context is gone: nothing to deliver
+            pass
+    return behind
+
+
 def _one_line(exc):
     text = str(exc).strip().splitlines()
     return text[0] if text else type(exc).__name__
@@ -32,8 +69,7 @@ def run_node(program: str, make_node: Callable[[], Node], args: list[str] | None
              start: Callable[[Node], None] | None = None,
              spin: Callable[[Executor, Node], None] | None = None,
              close: Callable[[Node, int], int] | None = None,
-             failures: tuple[type[BaseException], ...] = (),
-             deliver_before_shutdown: bool = False) -> int:
+             failures: tuple[type[BaseException], ...] = ()) -> int:
     """Initialise rclpy, build the node, optionally ``start(node)``, spin until shutdown.
 
     Parameters
@@ -49,16 +85,16 @@ def run_node(program: str, make_node: Callable[[], Node], args: list[str] | None
         raise ``ValueError`` to refuse to start.
     spin : callable, optional
         ``spin(executor, node)`` instead of spinning until shutdown (a node whose work
-        ends by itself, such as a player at the end of its recording).
+        ends by itself, such as a player at the end of its recording). Such a node keeps
+        rclpy's signal handlers, which shut the context down at once, and is not flushed.
+        Without it, SIGINT and SIGTERM end the spin but leave the context valid until the node
+        is destroyed: ``close`` can still publish, and the publishers are flushed
+        (:func:`flush_publishers`) before the node is destroyed.
     close : callable, optional
         ``close(node, code) -> code`` before the node is destroyed, on every way out (a
-        recorder closes its file and reports what it wrote).
+        recorder closes its file and reports what it wrote; a plant stops its loop).
     failures : tuple of exception types
         Run-time failures of the node's own work: one line on stderr, exit status 1.
-    deliver_before_shutdown : bool
-        SIGINT and SIGTERM end the spin but leave the context valid until the node is
-        destroyed, so that it can still publish and wait for acknowledgements on its way out
-        (rclpy's own handlers shut the context down at once). Not with ``spin``.
 
     Returns
     -------
@@ -66,8 +102,9 @@ def run_node(program: str, make_node: Callable[[], Node], args: list[str] | None
         0, 1 (a failure), 2 (bad start-up input) or what ``close`` returns.
     """
     stop = threading.Event()
+    own_signals = spin is None
     try:
-        if deliver_before_shutdown:
+        if own_signals:
             rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
             for sig in (signal.SIGINT, signal.SIGTERM):
                 signal.signal(sig, lambda *_: stop.set())
@@ -87,11 +124,9 @@ def run_node(program: str, make_node: Callable[[], Node], args: list[str] | None
         if start is not None:
             start(node)
         executor.add_node(node)
-        if deliver_before_shutdown:
+        if own_signals:
             while not stop.is_set():
                 executor.spin_once(timeout_sec=0.05)
-        elif spin is None:
-            executor.spin()
         else:
             spin(executor, node)
     except (KeyboardInterrupt, ExternalShutdownException):
@@ -112,6 +147,12 @@ def run_node(program: str, make_node: Callable[[], Node], args: list[str] | None
         if node is not None:
             if close is not None:
                 code = close(node, code)
+            if own_signals and rclpy.ok():
+                behind = flush_publishers(node)
+                if behind:
+                    print(f'{program}: warning: not acknowledged by every reader within '
+                          f'{FLUSH_TIMEOUT_S:g} s: {", ".join(behind)} (a reader still behind '
+                          'misses the rest)', file=sys.stderr)
             node.destroy_node()
         executor.shutdown()
         if rclpy.ok():

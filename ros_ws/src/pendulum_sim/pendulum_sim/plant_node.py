@@ -53,8 +53,6 @@ from pendulum_common.params import (
 from pendulum_common.qos import CLOCK_QOS, COMMAND_QOS, LATCHED_QOS, STATUS_PUBLISHER_QOS
 from pendulum_msgs.msg import GolfImpact, JointCommand, PlantStatus
 from pendulum_msgs.srv import Reset
-from rclpy.duration import Duration
-from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
@@ -65,9 +63,6 @@ from pendulum_sim.core.command_gate import CommandGate
 from pendulum_sim.core.hardware import Imperfections, SimulatedPlant
 from pendulum_sim.core.models import MODEL_MODULES, load_model, make_params
 from pendulum_sim.plant_loops import LOOPS
-
-# How long an exiting plant waits for every subscriber to acknowledge the shot [s].
-SHOT_DELIVERY_TIMEOUT_S = 2.0
 
 PARAMETERS = [
     ParameterSpec('model', 'furuta', 'Plant model', choices=tuple(MODEL_MODULES),
@@ -295,11 +290,11 @@ class PlantNode(LifecycleNode):
         return ret
 
     def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
-        self._stop_loop()
+        self.stop_loop()
         return super().on_deactivate(state)
 
     def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
-        self._stop_loop()
+        self.stop_loop()
         self.destroy_subscription(self.command_subscription)
         for srv in self._own_services:
             self.destroy_service(srv)
@@ -313,36 +308,25 @@ class PlantNode(LifecycleNode):
         return TransitionCallbackReturn.SUCCESS
 
     def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
-        self._stop_loop()
+        self.stop_loop()
         return TransitionCallbackReturn.SUCCESS
 
     def on_error(self, state: LifecycleState) -> TransitionCallbackReturn:
-        self._stop_loop()
+        self.stop_loop()
         with self.lock:
             self.latch_fault('lifecycle error')
         return TransitionCallbackReturn.SUCCESS
 
-    def _stop_loop(self):
+    def stop_loop(self) -> None:
+        """Stop the loop's thread, if it runs, and zero the effort."""
         if self._loop is not None:
             self._loop.stop()
         self.zero_effort()
 
     def destroy_node(self) -> None:
-        """Stop the loop (the effort zeroed), deliver the shot, then destroy the node."""
-        self._stop_loop()
-        self._deliver_shot()
+        """Stop the loop (the effort zeroed), then destroy the node."""
+        self.stop_loop()
         return super().destroy_node()
-
-    def _deliver_shot(self) -> None:
-        # The shot is one latched sample: a subscriber that missed its first delivery (a
-        # recorder starved of CPU) gets it again only at the writer's next heartbeat, seconds
-        # later. A plant that exits meanwhile would take the shot with it.
-        if self.ball is None or not self.ball.hit:
-            return
-        try:
-            self.impact_pub.wait_for_all_acked(Duration(seconds=SHOT_DELIVERY_TIMEOUT_S))
-        except _rclpy.RCLError:  # the context is already shut down: nothing can be delivered
-            pass
 
     # -- commands, faults, services -------------------------------------------
     def on_command(self, msg: JointCommand) -> None:
@@ -497,9 +481,15 @@ def autostart(node: PlantNode) -> None:
 
 def main(args: list[str] | None = None) -> int:
     """Entry point of ``ros2 run pendulum_sim plant``."""
-    # A signal stops the loop but keeps the context until the node is destroyed: the plant
-    # zeroes the effort and delivers the shot before it lets go.
-    return run_node('plant', PlantNode, args, start=autostart, deliver_before_shutdown=True)
+    # A signal keeps the context until the node is destroyed: the loop stops (the effort
+    # zeroed) first, so that what the plant published last, the shot among it, is flushed to
+    # its readers before it lets go.
+    return run_node('plant', PlantNode, args, start=autostart, close=_stop)
+
+
+def _stop(node: PlantNode, code: int) -> int:
+    node.stop_loop()
+    return code
 
 
 if __name__ == '__main__':
