@@ -1,8 +1,7 @@
 """A node on its way out waits until its readers have what it published.
 
-(:func:`pendulum_common.node_main.flush_publishers`)
 A recorder process (a reliable, keep-all reader) is stopped while the test's node publishes:
-the flush says which topic is not acknowledged; let go, the recorder catches up, the flush
+:func:`pendulum_common.node_main.flush_publishers` says which topic is not acknowledged; let go, the recorder catches up, the flush
 returns nothing left behind, and the recording has every message.
 """
 
