@@ -20,6 +20,7 @@ data unflushed and a file that ``bag salvage`` repairs.
 
 from collections.abc import Sequence
 from datetime import datetime
+import itertools
 import json
 import os
 import re
@@ -44,6 +45,9 @@ from .ros_types import (
 )
 
 COMPRESSIONS = ('zstd', 'none', 'lz4')
+# Messages taken from one subscription between two wakes of the executor: a stream that never
+# pauses must leave the timers (status, discovery, flush) their turn.
+TAKE_LIMIT = 1000
 
 
 def _is_hidden(topic):
@@ -221,15 +225,30 @@ class Recorder:
 
         return callback
 
-    def _drain(self):
-        """Write what the middleware delivered that no callback has taken yet.
+    def take_waiting(self, limit: int | None = None) -> int:
+        """Write the messages the middleware delivered that no callback has taken yet.
 
-        Without this, closing drops the messages still waiting in the subscriptions (the last
-        states of a plant stopped just before the recorder). An executor may still be taking
-        from the same subscriptions on another thread; the writer serialises both.
+        The recorder's spin calls it after each wake of the executor: a message then costs a
+        take and a write, not a pass through the executor's wait set, which serves one message
+        per subscription a wake (docs/benchmarks.md). On close it writes what is still waiting
+        in the subscriptions (the last states of a plant stopped just before the recorder). An
+        executor may still be taking from the same subscriptions on another thread; the
+        writer serialises both.
+
+        Parameters
+        ----------
+        limit : int, optional
+            Take at most this many per subscription (the timers' turn comes between); all
+            without it.
+
+        Returns
+        -------
+        int
+            Messages taken.
         """
-        for sub in self._subscriptions.values():
-            while True:
+        taken_count = 0
+        for sub in list(self._subscriptions.values()):
+            for _ in itertools.repeat(None) if limit is None else range(limit):
                 try:
                     with sub.handle:
                         taken = sub.handle.take_message(sub.msg_type, sub.raw)
@@ -238,6 +257,8 @@ class Recorder:
                 if taken is None:
                     break
                 sub.callback(*taken)
+                taken_count += 1
+        return taken_count
 
     def counts(self) -> dict[str, Any]:
         """Counters of the writer (``lost`` per topic among them), the subscribed topics, and
@@ -267,7 +288,7 @@ class Recorder:
             self._closed = True
             for timer in self._timers:
                 self._node.destroy_timer(timer)
-            self._drain()
+            self.take_waiting()
             for sub in self._subscriptions.values():
                 self._node.destroy_subscription(sub)
             self._subscriptions.clear()
@@ -363,7 +384,8 @@ def main(args: list[str] | None = None) -> int:
     """Entry point of the ``recorder`` executable."""
     # A bad topic list or output path is as much a failure of the recording as a full disk.
     return run_node('recorder', RecorderNode, args,
-                    spin=lambda executor, node: spin_until_shutdown(executor),
+                    spin=lambda executor, node: spin_until_shutdown(
+                        executor, between=lambda: node.recorder.take_waiting(TAKE_LIMIT)),
                     close=_close, failures=(ValueError, OSError, BagError))
 
 if __name__ == '__main__':

@@ -142,7 +142,8 @@ def profile_to_rclpy(profile: Mapping[str, Any]) -> QoSProfile:
     )
 
 
-def spin_until_shutdown(executor: Executor, done: Callable[[], bool] | None = None) -> None:
+def spin_until_shutdown(executor: Executor, done: Callable[[], bool] | None = None,
+                        between: Callable[[], object] | None = None) -> None:
     """Spin until the context shuts down (SIGINT/SIGTERM) or ``done()`` is true.
 
     rclpy's signal handler shuts the context down from another thread; depending on where the
@@ -153,11 +154,15 @@ def spin_until_shutdown(executor: Executor, done: Callable[[], bool] | None = No
     ----------
     executor : rclpy.executors.Executor
     done : callable, optional
+    between : callable, optional
+        Called after every wake of the executor (a recorder takes what else is waiting).
     """
     context = executor.context
     try:
         while rclpy.ok(context=context) and not (done is not None and done()):
             executor.spin_once(timeout_sec=0.1)
+            if between is not None:
+                between()
     except ExternalShutdownException:
         pass
     except Exception:
