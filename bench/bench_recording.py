@@ -1,13 +1,14 @@
 """Benchmark 4: recording: sustained messages/s with zero loss, and the recorder's CPU share.
 
-Usage: python bench/bench_recording.py [--rates 667 2000 4000] [--seconds 5] [--out result.json]
+Usage: python bench/bench_recording.py [--rates 667 2000 4000] [--seconds 10] [--out result.json]
 
 For each rate, on a private domain: the recorder process (``topic_regex:=^/bench/rec$``, zstd, as
 configured for the golf stack) and, as the baseline in the same run, a plain rclpy subscriber
 process counting the same topic (``bench_nodes.py count``); this process publishes
 ``sensor_msgs/JointState`` (reliable, keep-last 10, like /joint_states) on ``/bench/rec`` on a
 deadline loop at the rate for ``--seconds``. Afterwards the MCAP is read back: recorded / sent.
-CPU share = the recorder's user+system CPU time over the publishing window.
+CPU of the recorder and of the plain subscriber (user+system over the publishing window and
+the drain after it): as a share of one core, and per message received.
 """
 
 import argparse
@@ -23,8 +24,7 @@ import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / 'bench'))
-from bench_common import loadavg, report  # noqa: E402
-from realtime_stack import cpu_seconds  # noqa: E402
+from bench_common import cpu_seconds, loadavg, report  # noqa: E402
 
 
 def one_rate(rate, seconds, tmp):
@@ -59,6 +59,7 @@ def one_rate(rate, seconds, tmp):
     n = int(rate * seconds)
     period = int(1e9 / rate)
     cpu0 = cpu_seconds(rec.process.pid)
+    count_cpu0 = cpu_seconds(count.pid)
     w0 = time.perf_counter()
     deadline = time.perf_counter_ns()
     late = 0
@@ -74,7 +75,8 @@ def one_rate(rate, seconds, tmp):
         pub.publish(msg)
     wall = time.perf_counter() - w0
     time.sleep(1.5)  # let both drain
-    cpu = (cpu_seconds(rec.process.pid) - cpu0) / wall
+    cpu_s = cpu_seconds(rec.process.pid) - cpu0
+    count_cpu_s = cpu_seconds(count.pid) - count_cpu0
     rec.stop()
     count.send_signal(signal.SIGINT)
     try:
@@ -89,13 +91,17 @@ def one_rate(rate, seconds, tmp):
     counted = int(np.load(tmp / f'count_{rate}.npz')['count'])
     return {'rate_hz': rate, 'sent': n, 'achieved_rate_hz': n / wall, 'recorded': int(recorded),
             'lost': n - int(recorded), 'baseline_plain_subscriber_received': counted,
-            'recorder_cpu_share': cpu, 'publisher_late_periods': late}
+            'recorder_cpu_share': cpu_s / wall,
+            'recorder_cpu_us_per_message': cpu_s / max(int(recorded), 1) * 1e6,
+            'baseline_cpu_share': count_cpu_s / wall,
+            'baseline_cpu_us_per_message': count_cpu_s / max(counted, 1) * 1e6,
+            'publisher_late_periods': late}
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--rates', type=int, nargs='+', default=[667, 2000, 4000])
-    ap.add_argument('--seconds', type=float, default=5.0)
+    ap.add_argument('--seconds', type=float, default=10.0)
     ap.add_argument('--out', default=None)
     args = ap.parse_args(argv)
     os.environ['ROS_DOMAIN_ID'] = os.environ.get('BENCH_ROS_DOMAIN_ID_REC', '173')
@@ -113,11 +119,13 @@ def print_result(res, log=print):
     log(f"Benchmark 4 - recording ({res['seconds']:.0f} s per rate, load {res['loadavg_before']} "
         f"-> {res['loadavg_after']})")
     log(f"  {'rate':>6} {'achieved':>9} {'sent':>7} {'recorded':>9} {'lost':>6} "
-        f"{'plain sub':>10} {'rec CPU':>8}")
+        f"{'rec CPU':>8} {'us/msg':>7} | {'plain sub':>10} {'CPU':>6} {'us/msg':>7}")
     for r in res['runs']:
         log(f"  {r['rate_hz']:>6} {r['achieved_rate_hz']:9.0f} {r['sent']:>7} {r['recorded']:>9} "
-            f"{r['lost']:>6} {r['baseline_plain_subscriber_received']:>10} "
-            f"{r['recorder_cpu_share'] * 100:7.1f}%")
+            f"{r['lost']:>6} {r['recorder_cpu_share'] * 100:7.1f}% "
+            f"{r['recorder_cpu_us_per_message']:7.1f} | "
+            f"{r['baseline_plain_subscriber_received']:>10} {r['baseline_cpu_share'] * 100:5.1f}% "
+            f"{r['baseline_cpu_us_per_message']:7.1f}")
     log(f"  highest rate recorded without loss: {res['max_lossless_rate_hz']} msg/s")
 
 

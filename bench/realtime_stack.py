@@ -25,21 +25,13 @@ import sys
 import tempfile
 import time
 
-from bench_common import report
+from bench_common import cpu_seconds, report
 import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PARAMS = ROOT / 'ros_ws/src/pendulum_bringup/config/golf.yaml'
 PERIOD = 0.0015
 CONTROLLER_FIFO = 45
-
-
-def cpu_seconds(pid):
-    try:
-        fields = pathlib.Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
-    except OSError:
-        return float('nan')
-    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
 def machine():
