@@ -106,11 +106,19 @@ def test_every_import_is_declared_in_the_manifest(pkg):
     assert not missing, f'{pkg}/package.xml does not declare {missing}'
 
 
+# The composed stack (plant and controller in one process) builds the plant node to hand it the
+# controller: that executable, and no other module of the bringup package, imports it. The
+# controller package still needs only the models.
+NODE_MODULE_USERS = {('pendulum_bringup/pendulum_bringup/stack.py', 'pendulum_sim.plant_node')}
+
+
 @pytest.mark.parametrize('pkg', [p for p in PYTHON_PACKAGES if p != 'pendulum_sim'])
 def test_only_the_simulator_imports_its_node_modules(pkg):
     """A controller for real hardware needs the models (``pendulum_sim.core``), not the plant."""
     for path in (SRC / pkg / pkg).rglob('*.py'):
         for mod in imported_modules(path):
+            if (str(path.relative_to(SRC)), mod) in NODE_MODULE_USERS:
+                continue
             if mod.startswith('pendulum_sim.'):
                 assert mod.startswith('pendulum_sim.core'), f'{path.relative_to(SRC)} imports {mod}'
 

@@ -23,6 +23,7 @@ setup(
         'console_scripts': [
             'experiment = pendulum_bringup.experiment:main',
             'figures = pendulum_bringup.figures_cli:main',
+            'stack = pendulum_bringup.stack:main',
         ],
     },
 )

@@ -9,6 +9,9 @@ plant:
     period: 0.005               # [s]
     substeps: 2                 # RK4 steps per period
     clock_mode: realtime        # realtime | lockstep (the orchestrator's --clock overrides)
+    composition: distributed    # distributed: plant and controller are two processes over DDS;
+                                # composed: one process (ros2 run pendulum_bringup stack), the
+                                # controller called from the plant's loop (--composed overrides)
     max_effort: 200.0           # [N m]; the transfers use < 150 N m
     watchdog_timeout: 0.05      # [s]
     lockstep_timeout: 5.0       # [s]

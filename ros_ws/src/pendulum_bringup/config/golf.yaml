@@ -7,6 +7,9 @@ plant:
     parameter_set: table2
     period: 0.0015              # [s] the paper's control period
     clock_mode: realtime        # realtime | lockstep (the orchestrator's --clock overrides)
+    composition: distributed    # distributed: plant and controller are two processes over DDS;
+                                # composed: one process (ros2 run pendulum_bringup stack), the
+                                # controller called from the plant's loop (--composed overrides)
     max_effort: 200.0           # [N m] the controller's cancelling of the ~137 N m reaction
                                 # of the spinning pendulum peaks at 170-181 N m (docs/golf_control.md)
     watchdog_timeout: 0.05      # [s] no fresh command this long: zero effort, fault. The plant's

@@ -48,6 +48,7 @@ class DoubleExperiment(Experiment):
         self.t, self.x, self.status_t, self.phase = [], [], [], []
         self.status = None
         self.result = None
+        self.goal_span = None
         # The states are the figure's data.
         session.subscribe(JointState, '/joint_states', self._on_state, STATE_QOS)
         session.subscribe(DoubleTransferStatus, '/controller/status', self._on_status,
@@ -65,7 +66,7 @@ class DoubleExperiment(Experiment):
 
     def drive(self, session: ExperimentSession) -> None:
         session.wait_for_server(self.client, 'the double/transfer action')
-        session.wait_for_subscribers('/joint_states', ['controller'])
+        self.wait_for_controller(session)
         session.wait_for_own_subscriptions(['/joint_states'])
         session.wait_for_recorder(matched=RECORDED, flowing=['/joint_states'])
         path, clock = self.path, self.args.clock
@@ -79,6 +80,11 @@ class DoubleExperiment(Experiment):
                     f'at={fb.equilibrium or "-":<3}{held}')
 
         self.result = session.run_goal(self.client, goal, f'the transfer goal {path}', show)
+        self.goal_span = self.t[-1] - self.t[0] if self.t else None
+
+    def simulated_time(self) -> float | None:
+        # The plant time of the states seen until the result.
+        return None if self.goal_span is None else round(self.goal_span, 6)
 
     def summary(self) -> dict:
         r = self.result

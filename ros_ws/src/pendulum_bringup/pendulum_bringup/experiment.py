@@ -65,6 +65,10 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     parser.add_argument('name', choices=EXPERIMENTS, help='the experiment')
     parser.add_argument('--clock', choices=CLOCKS, default='realtime',
                         help='plant clock mode (default: realtime)')
+    parser.add_argument('--composed', action='store_true',
+                        help='plant and controller in one process, the controller called from '
+                        "the plant's loop (default: the parameter file's plant.composition, "
+                        'else two processes over DDS)')
     parser.add_argument('--record', metavar='PATH.mcap', help='record every topic to MCAP')
     parser.add_argument('--figures', metavar='DIR', help="write the paper's figures as PNG")
     parser.add_argument('--summary', metavar='PATH.json', help='write the summary JSON')
@@ -97,9 +101,16 @@ def main(argv: list[str] | None = None) -> int:
         print(f'experiment: error: {exc}', file=sys.stderr)
         return 2
     # Imported here: the parameter file's errors need no ROS.
+    from pendulum_bringup.core.session import composition
     from pendulum_bringup.session import run_experiment
     module, name = RUNNERS[args.name].split(':')
-    experiment = getattr(importlib.import_module(module), name)(args, params)
+    runner = getattr(importlib.import_module(module), name)
+    try:
+        args.composition = composition(params, args.composed, runner.cannot_compose)
+    except ValueError as exc:
+        print(f'experiment: error: {args.name}: {exc}', file=sys.stderr)
+        return 2
+    experiment = runner(args, params)
     try:
         summary = run_experiment(experiment, params_path)
     except KeyboardInterrupt:

@@ -38,6 +38,7 @@ class GolfExperiment(Experiment):
     def attach(self, session: ExperimentSession) -> None:
         self.data = GolfData()
         self.result = None
+        self.goal_span = None
         # The states for the figures drawn from live topics and the summary's sample count.
         session.subscribe(JointState, '/joint_states', self.data.add_state, STATE_QOS)
         session.subscribe(GolfStatus, '/controller/status', self.data.add_status, STATE_QOS)
@@ -46,7 +47,7 @@ class GolfExperiment(Experiment):
 
     def drive(self, session: ExperimentSession) -> None:
         session.wait_for_server(self.client, 'the golf/swing action')
-        session.wait_for_subscribers('/joint_states', ['controller'])
+        self.wait_for_controller(session)
         # The controller publishes its status only once armed: not waited for here.
         session.wait_for_own_subscriptions(['/joint_states', '/golf/impact'])
         session.wait_for_recorder(matched=RECORDED, flowing=['/joint_states'])
@@ -59,9 +60,14 @@ class GolfExperiment(Experiment):
                     f'E={finite_or(fb.energy):7.2f} J')
 
         self.result = session.run_goal(self.client, goal, 'the swing goal', show)
+        self.goal_span = data.t[-1] - data.t[0] if data.t else None
         # The latched impact may arrive after the result.
         session.wait_until(lambda: data.impact is not None or not self.result.success,
                            'the impact message')
+
+    def simulated_time(self) -> float | None:
+        # The plant time of the states seen until the result (the first one: the swing's start).
+        return None if self.goal_span is None else round(self.goal_span, 6)
 
     def summary(self) -> dict:
         result, imp, data = self.result, self.data.impact, self.data

@@ -21,6 +21,7 @@ import json
 import pathlib
 import sys
 import tempfile
+import time
 from typing import TYPE_CHECKING, Any
 
 import rclpy
@@ -29,6 +30,7 @@ from rclpy.executors import SingleThreadedExecutor
 from std_msgs.msg import String
 
 from pendulum_bringup.core.session import (
+    COMPOSED_STACK,
     Deadline,
     NodeSpec,
     progress_text,
@@ -75,6 +77,8 @@ class ExperimentSession:
         Filled by :meth:`close`.
     recorder_status : dict or None
         The last ``/recorder/status`` (with ``record``).
+    goal_wall_s : float or None
+        Wall time from sending the last goal of :meth:`run_goal` to its result [s].
     """
 
     def __init__(self, name: str, nodes: Sequence[NodeSpec], params_path: str | pathlib.Path,
@@ -93,6 +97,7 @@ class ExperimentSession:
         self.processes: list[NodeProcess] = []
         self.exit_codes: dict[str, int | None] = {}
         self.recorder_status: dict | None = None
+        self.goal_wall_s: float | None = None
         self._subscriptions = []
         self._context = None
         self._executor = None
@@ -267,6 +272,7 @@ class ExperimentSession:
             If the goal is rejected.
         """
         last = {}
+        start = time.monotonic()
         send = client.send_goal_async(goal, feedback_callback=lambda f: last.update(
             feedback=f.feedback))
         self.wait_until(send.done, f'acceptance of {what}')
@@ -281,6 +287,7 @@ class ExperimentSession:
             return future.done()
 
         self.wait_until(done, what)
+        self.goal_wall_s = time.monotonic() - start
         return future.result().result
 
     def progress(self, text: str) -> None:
@@ -294,7 +301,10 @@ class Experiment:
     """What one experiment is: its nodes, what it watches, how it is driven, what it reports.
 
     Subclasses set :attr:`name` and :attr:`nodes` and implement :meth:`attach`, :meth:`drive`
-    and :meth:`summary`; :meth:`figures` and :meth:`node_specs` are optional.
+    and :meth:`summary`; :meth:`figures`, :meth:`node_specs` and :meth:`simulated_time` are
+    optional. Composed (``args.composition``, see
+    :func:`pendulum_bringup.core.session.composition`) the plant and controller of
+    :attr:`nodes` run as one process, :data:`~pendulum_bringup.core.session.COMPOSED_STACK`.
 
     Parameters
     ----------
@@ -306,14 +316,34 @@ class Experiment:
 
     name = ''
     nodes: Sequence[NodeSpec] = ()
+    cannot_compose = ''
+    """Why the experiment cannot run composed ('': it can)."""
 
     def __init__(self, args: argparse.Namespace, params: dict) -> None:
         self.args = args
         self.params = params
 
+    @property
+    def composed(self) -> bool:
+        """The plant and the controller run in one process."""
+        return getattr(self.args, 'composition', 'distributed') == 'composed'
+
     def node_specs(self) -> list[NodeSpec]:
-        """The node processes of this run (default: :attr:`nodes`)."""
-        return list(self.nodes)
+        """The node processes of this run (default: :attr:`nodes`, or the composed stack)."""
+        return list(COMPOSED_STACK if self.composed else self.nodes)
+
+    def wait_for_controller(self, session: ExperimentSession) -> None:
+        """Wait until the controller takes the plant's states."""
+        if self.composed:
+            # The plant's loop calls it: it has no joint_states subscription, and its command
+            # publisher shows that the process is up.
+            session.wait_for_publishers('/joint_commands', ['controller'])
+        else:
+            session.wait_for_subscribers('/joint_states', ['controller'])
+
+    def simulated_time(self) -> float | None:
+        """Plant time the run covered [s], for the summary's timing (None: not known)."""
+        return None
 
     def attach(self, session: ExperimentSession) -> None:
         """Create the subscriptions and clients on the session's node."""
@@ -345,7 +375,14 @@ def run_experiment(experiment: Experiment, params_path: str | pathlib.Path) -> d
     with session:
         experiment.attach(session)
         experiment.drive(session)
-    summary = {'experiment': experiment.name, 'clock_mode': args.clock, **experiment.summary(),
+    # The goal's wall time against the plant time it covered: what the stack runs at, without
+    # the start-up (processes, discovery).
+    simulated, wall = experiment.simulated_time(), session.goal_wall_s
+    timing = {'goal_wall_s': None if wall is None else round(wall, 3), 'simulated_s': simulated,
+              'real_time_factor': round(simulated / wall, 3) if simulated and wall else None}
+    summary = {'experiment': experiment.name, 'clock_mode': args.clock,
+               'composition': getattr(args, 'composition', 'distributed'),
+               **experiment.summary(), 'timing': timing,
                'node_exit_codes': session.exit_codes, 'logs': str(session.log_dir)}
     if args.record:
         summary['recording'] = str(args.record)

@@ -116,6 +116,9 @@ class SphericalExperiment(Experiment):
 
     name = 'spherical'
     nodes = NODES
+    cannot_compose = ('the controller is driven by the tip measurements the camera and vision '
+                      "processes publish over DDS; answering from the plant's loop would stall "
+                      'it while they are on their way')
 
     def __init__(self, args: argparse.Namespace, params: dict) -> None:
         super().__init__(args, params)

@@ -6,7 +6,7 @@ stderr; a failure of the node's own work (a recording that cannot be written) wi
 SIGINT and SIGTERM end it cleanly with status 0.
 """
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 import signal
 import sys
 import threading
@@ -23,12 +23,17 @@ except ImportError:  # pragma: no cover - other rclpy builds
     RCLError = RuntimeError
 
 
+def _nodes(made):
+    return tuple(made) if isinstance(made, Sequence) else (made,)
+
+
 def _one_line(exc):
     text = str(exc).strip().splitlines()
     return text[0] if text else type(exc).__name__
 
 
-def run_node(program: str, make_node: Callable[[], Node], args: list[str] | None = None,
+def run_node(program: str, make_node: Callable[[], Node | Sequence[Node]],
+             args: list[str] | None = None,
              start: Callable[[Node], None] | None = None,
              spin: Callable[[Executor, Node], None] | None = None,
              close: Callable[[Node, int], int] | None = None,
@@ -41,7 +46,9 @@ def run_node(program: str, make_node: Callable[[], Node], args: list[str] | None
     program : str
         Executable name used in error messages.
     make_node : callable
-        ``make_node() -> Node``.
+        ``make_node() -> Node``, or a sequence of nodes that share the process (a composed
+        stack): all on the one executor, destroyed in their order; ``start``, ``spin`` and
+        ``close`` then get the sequence.
     args : list of str, optional
         Command-line arguments (``sys.argv`` by default).
     start : callable, optional
@@ -86,7 +93,8 @@ def run_node(program: str, make_node: Callable[[], Node], args: list[str] | None
         node = make_node()
         if start is not None:
             start(node)
-        executor.add_node(node)
+        for each in _nodes(node):
+            executor.add_node(each)
         if deliver_before_shutdown:
             while not stop.is_set():
                 executor.spin_once(timeout_sec=0.05)
@@ -112,7 +120,8 @@ def run_node(program: str, make_node: Callable[[], Node], args: list[str] | None
         if node is not None:
             if close is not None:
                 code = close(node, code)
-            node.destroy_node()
+            for each in _nodes(node):
+                each.destroy_node()
         executor.shutdown()
         if rclpy.ok():
             rclpy.shutdown()

@@ -30,14 +30,35 @@ PARAMETERS = [
 
 
 class ControllerNode(Node):
-    """The node holding one experiment (``self.experiment``)."""
+    """The node holding one experiment (``self.experiment``).
 
-    def __init__(self, node_name: str = 'controller', **kwargs: Any) -> None:
+    Parameters
+    ----------
+    node_name : str, optional
+    in_process : bool
+        Composed: the experiment is called from the plant's loop in this process (see
+        :mod:`pendulum_control.experiments`) instead of subscribing to the states.
+    **kwargs
+        Passed to :class:`rclpy.node.Node`.
+
+    Raises
+    ------
+    ValueError
+        A bad parameter, or ``in_process`` with an experiment that cannot be composed.
+    """
+
+    def __init__(self, node_name: str = 'controller', *, in_process: bool = False,
+                 **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
         declare_all(self, PARAMETERS)
         cls = load_experiment(self.get_parameter('experiment').value)
-        self.experiment = cls(self)
-        self.get_logger().info(f'experiment: {cls.name}')
+        if not in_process:
+            self.experiment = cls(self)
+        elif cls.cannot_compose:
+            raise ValueError(f'experiment {cls.name} cannot run composed: {cls.cannot_compose}')
+        else:
+            self.experiment = cls(self, in_process=True)
+        self.get_logger().info(f'experiment: {cls.name}' + (' (composed)' if in_process else ''))
 
 
 def main(args: list[str] | None = None) -> int:

@@ -13,10 +13,16 @@ and publishes the state it reads back.
   answering that state before it steps: plant time advances only as fast as the controller
   answers, and two runs with one seed give identical trajectories.
 
+Composed (the node's ``in_process`` controller set, :mod:`pendulum_sim.in_process`): right
+after publishing a state the loop asks the controller for its answer and offers it to the gate
+itself, and hands it every shot before the next state; there is no command subscription. The
+lockstep loop then steps at once; the realtime loop holds the answer until the next step, as it
+holds the newest command from the topic.
+
 What a loop uses of the node: ``lock`` (a :class:`threading.Condition` guarding the rig and the
 gate), ``hw``, ``gate``, ``ticks``, ``loop_counts``, ``joint_pub``, ``impact_pub``, ``step()``,
-``zero_effort()`` and, for the realtime loop, ``command_subscription``, ``on_command()`` and
-``tick_trace``.
+``zero_effort()``, ``on_command()``, ``in_process`` and, for the realtime loop,
+``command_subscription`` and ``tick_trace``.
 """
 
 import gc
@@ -189,12 +195,22 @@ class PlantLoop:
         return msg
 
     def publish_shot(self, shot: ShotEvent, stamp_ns: int) -> None:
-        """Publish ``golf/impact`` and log the shot."""
+        """Publish ``golf/impact`` (composed: and hand it to the controller) and log the shot."""
         imp, flight = shot.impact, shot.flight
-        self.plant.impact_pub.publish(impact_message(shot, stamp_ns))
+        msg = impact_message(shot, stamp_ns)
+        self.plant.impact_pub.publish(msg)
+        if self.plant.in_process is not None:
+            self.plant.in_process.on_impact(msg)
         self.plant.get_logger().info(
             f'impact: head {imp.head_speed:.2f} m/s, ball {imp.ball_speed:.2f} m/s at '
             f'{math.degrees(imp.launch_angle):.1f} deg, carry {flight.carry:.1f} m')
+
+    def answer_in_process(self, state: JointState) -> None:
+        """Composed: offer the in-process controller's answer to ``state`` to the gate (no
+        plant lock held: the controller takes its own, see :mod:`pendulum_sim.in_process`)."""
+        command = self.plant.in_process.answer(state)
+        if command is not None:
+            self.plant.on_command(command)
 
     def _run(self):
         plant = self.plant
@@ -248,8 +264,9 @@ class RealtimeLoop(PlantLoop):
             # The executor and DDS threads of this process just below the loop: otherwise a
             # preempted one holding the GIL stalls the loop (see promote_other_threads).
             promote_other_threads(priority - 1, logger)
-        self._commands = ExclusiveSubscription(plant, plant.command_subscription)
-        self._waiter = self._commands.acquire()
+        if plant.command_subscription is not None:
+            self._commands = ExclusiveSubscription(plant, plant.command_subscription)
+            self._waiter = self._commands.acquire()
         self._trace = TickTrace(plant.tick_trace) if plant.tick_trace else None
         self._gc.pause()
         self._deadline = time.perf_counter_ns() + self.period_ns
@@ -257,7 +274,9 @@ class RealtimeLoop(PlantLoop):
         self._last = None
 
     def teardown(self) -> None:
-        self._commands.release()
+        if self._commands is not None:
+            self._commands.release()
+            self._commands = self._waiter = None
         self._gc.resume()
         if self._trace is not None:
             self._trace.save()
@@ -265,13 +284,15 @@ class RealtimeLoop(PlantLoop):
     def tick(self) -> bool:
         plant = self.plant
         period = self.period_ns
-        self._await_commands(self._deadline - SPIN_MARGIN_NS)
+        if self._waiter is not None:
+            self._await_commands(self._deadline - SPIN_MARGIN_NS)
         deadline_sleep(self._deadline)
         now = time.perf_counter_ns()
         if self._last is not None:
             self.stats.add((now - self._last) * 1e-9)
         self._last = now
-        self._take_commands()  # the last ones before the step
+        if self._waiter is not None:
+            self._take_commands()  # the last ones before the step
         missed = int((now - self._deadline) // period)
         with plant.lock:
             if plant.hw is None:
@@ -290,11 +311,16 @@ class RealtimeLoop(PlantLoop):
                         self.publish_shot(caught, self._epoch_ns + plant.ticks * period)
             shot = plant.step()
             stamp_ns = self._epoch_ns + plant.ticks * period
-            plant.joint_pub.publish(self.state_message(stamp_ns))
+            state = self.state_message(stamp_ns)
+            plant.joint_pub.publish(state)
         if self._trace is not None:
             self._trace.state(stamp_ns)
         if shot is not None:
             self.publish_shot(shot, stamp_ns)
+        if plant.in_process is not None:
+            # Held by the gate until the next step (zero-order hold), as a command from the
+            # topic answering this state would be.
+            self.answer_in_process(state)
         self._gc.tick()
         self._deadline += period
         return True
@@ -324,10 +350,11 @@ class LockstepLoop(PlantLoop):
     """Publish ``/clock`` and the state, wait for the command answering it, step.
 
     Commands come through the executor here (unlike the realtime loop): the plant waits for
-    each answer anyway. No subscriber of the streams loses a message however far it falls
-    behind: the keep-all publishers hold the loop back (:meth:`_publish_held_back`). Before the
-    first command nobody drives the plant: it holds the state and re-offers it. Faulted or
-    stopped, it steps on at the real-time pace.
+    each answer anyway; composed, the loop takes the answer from the controller itself. No
+    subscriber of the streams loses a message however far it falls behind: the keep-all
+    publishers hold the loop back (:meth:`_publish_held_back`). Before the first command nobody
+    drives the plant: it holds the state and re-offers it. Faulted or stopped, it steps on at
+    the real-time pace.
 
     Parameters
     ----------
@@ -348,32 +375,60 @@ class LockstepLoop(PlantLoop):
 
     def tick(self) -> bool:
         plant = self.plant
-        gate = plant.gate
         with plant.lock:
             if plant.hw is None:
                 return False
-            stamp_ns = plant.ticks * self.period_ns
-            clock = self._clock_msg.clock
-            set_from_nanoseconds(clock, stamp_ns)
-            self._publish_held_back(self._clock_pub, self._clock_msg)
-            self._publish_held_back(plant.joint_pub, self.state_message(stamp_ns))
-            latched = gate.latched
-            wait = (plant.hw.period if latched
-                    else plant.lockstep_timeout if gate.armed else REOFFER_S)
-            answered = plant.lock.wait_for(
-                lambda: gate.has_pending or not self.running.is_set(), wait)
-            if not self.running.is_set():
-                return False
-            if not answered and not latched:
-                if not gate.armed:
-                    return True  # re-offer the state
-                gate.trip(f'lockstep: no command answering the state within '
-                          f'{plant.lockstep_timeout:.3f} s')
-                plant.zero_effort(fault=True)
-            shot = plant.step()
+            state = self._offer_state()
+            if plant.in_process is None:
+                go_on, shot = self._step_when_answered()
+        if plant.in_process is not None:
+            # The answer is there at once: the wait for it below returns without waiting.
+            self.answer_in_process(state)
+            with plant.lock:
+                if plant.hw is None:
+                    return False
+                go_on, shot = self._step_when_answered()
         if shot is not None:
             self.publish_shot(shot, plant.ticks * self.period_ns)
-        return True
+        return go_on
+
+    def _offer_state(self) -> JointState:
+        """Publish ``/clock`` and the state (lock held); return the state."""
+        plant = self.plant
+        stamp_ns = plant.ticks * self.period_ns
+        clock = self._clock_msg.clock
+        set_from_nanoseconds(clock, stamp_ns)
+        self._publish_held_back(self._clock_pub, self._clock_msg)
+        state = self.state_message(stamp_ns)
+        self._publish_held_back(plant.joint_pub, state)
+        return state
+
+    def _step_when_answered(self) -> tuple[bool, ShotEvent | None]:
+        """Wait for the answer to the state offered, then step (lock held).
+
+        Returns
+        -------
+        go_on : bool
+            False: the loop must end.
+        shot : ShotEvent or None
+            The step's shot (None also when nothing stepped: the state is re-offered).
+        """
+        plant = self.plant
+        gate = plant.gate
+        latched = gate.latched
+        wait = (plant.hw.period if latched
+                else plant.lockstep_timeout if gate.armed else REOFFER_S)
+        answered = plant.lock.wait_for(
+            lambda: gate.has_pending or not self.running.is_set(), wait)
+        if not self.running.is_set():
+            return False, None
+        if not answered and not latched:
+            if not gate.armed:
+                return True, None  # re-offer the state
+            gate.trip(f'lockstep: no command answering the state within '
+                      f'{plant.lockstep_timeout:.3f} s')
+            plant.zero_effort(fault=True)
+        return True, plant.step()
 
     def _publish_held_back(self, publisher: Publisher, msg) -> None:
         """Publish on a keep-all stream (lock held), waiting while a slow reader fills it.

@@ -24,6 +24,11 @@ thread (zero-order hold of the newest command); ``lockstep`` publishes
 ``/clock`` and steps only when the command answering the last state has arrived
 (deterministic: two runs with one seed give identical trajectories).
 
+Composition: ``distributed`` (default) takes the commands from ``joint_commands``;
+``composed`` (``ros2 run pendulum_bringup stack``) calls a controller in this process from
+the loop right after each state (:mod:`pendulum_sim.in_process`) and takes no command from
+the topic.
+
 The parts: the command rules (checks, saturation, watchdog, latches) are
 :class:`~pendulum_sim.core.command_gate.CommandGate`, plain Python; the two clock
 modes are the loops of :mod:`pendulum_sim.plant_loops`, one picked on configure;
@@ -64,8 +69,12 @@ from pendulum_sim.core.ball_station import BallStation, ShotEvent
 from pendulum_sim.core.command_gate import CommandGate
 from pendulum_sim.core.hardware import Imperfections, SimulatedPlant
 from pendulum_sim.core.models import MODEL_MODULES, load_model, make_params
+from pendulum_sim.in_process import InProcessController
 from pendulum_sim.plant_loops import LOOPS
 
+COMPOSITIONS = ('distributed', 'composed')
+"""Where the plant's commands come from: the ``joint_commands`` topic, or a controller in
+this process (:mod:`pendulum_sim.in_process`)."""
 # How long an exiting plant waits for every subscriber to acknowledge the shot [s].
 SHOT_DELIVERY_TIMEOUT_S = 2.0
 
@@ -77,6 +86,9 @@ PARAMETERS = [
     ParameterSpec('period', 0.0015, 'Control period [s]', range=(1e-4, 0.1)),
     ParameterSpec('clock_mode', 'realtime', 'realtime (deadline loop) or lockstep (/clock)',
                   choices=('realtime', 'lockstep')),
+    ParameterSpec('composition', 'distributed', 'distributed (commands from joint_commands) or '
+                  'composed (the controller in this process, called from the loop; only with '
+                  'ros2 run pendulum_bringup stack)', choices=COMPOSITIONS, read_only=True),
     ParameterSpec('max_effort', 200.0, 'Saturation of every actuated joint [N m]',
                   range=(1e-3, 1e4), runtime=True),
     ParameterSpec('watchdog_timeout', 0.01, 'No fresh command for this long: zero effort and '
@@ -205,6 +217,10 @@ class PlantNode(LifecycleNode):
     lock : threading.Condition
         Guards ``hw``, ``ball``, ``gate`` and the counts between the loop, the executor and
         the services; notified when a command is accepted or the loop must stop.
+    in_process : InProcessController or None
+        The controller the loop calls in the composed mode (:meth:`attach_controller`).
+    command_subscription : Subscription or None
+        ``joint_commands``, while configured in the distributed mode.
     """
 
     def __init__(self, node_name: str = 'plant', *, tick_trace: str | os.PathLike | None = None,
@@ -229,8 +245,22 @@ class PlantNode(LifecycleNode):
         self.hw = None
         self.ball = None
         self.configure_error = ''
+        self.in_process = None
+        self.command_subscription = None
         self._loop = None
         self._reset_counters(LOOPS[self._param('clock_mode')])
+
+    def attach_controller(self, controller: InProcessController) -> None:
+        """The controller the loop calls in the composed mode; before configure.
+
+        Raises
+        ------
+        TypeError
+            ``controller`` lacks a method of :class:`InProcessController`.
+        """
+        if not isinstance(controller, InProcessController):
+            raise TypeError(f'{type(controller).__name__} is not an InProcessController')
+        self.in_process = controller
 
     # -- parameters -------------------------------------------------------
     def _on_set_parameters(self, params):
@@ -259,6 +289,14 @@ class PlantNode(LifecycleNode):
 
     # -- lifecycle ----------------------------------------------------------
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
+        composed = self._param('composition') == 'composed'
+        if composed != (self.in_process is not None):
+            self.configure_error = (
+                "composition 'composed' needs the controller in this process (ros2 run "
+                'pendulum_bringup stack)' if composed else
+                "an in-process controller needs composition 'composed'")
+            self.get_logger().error(f'configure failed: {self.configure_error}')
+            return TransitionCallbackReturn.FAILURE
         try:
             self.hw, self.ball, self._x0 = build_rig(self._model, self._param,
                                                     self._model_param_names)
@@ -277,15 +315,17 @@ class PlantNode(LifecycleNode):
         self.impact_pub = self.create_lifecycle_publisher(GolfImpact, 'golf/impact', LATCHED_QOS)
         self._loop = loop_cls(self)
         self._status_pub = self.create_publisher(PlantStatus, '~/status', STATUS_PUBLISHER_QOS)
-        self.command_subscription = self.create_subscription(
-            JointCommand, 'joint_commands', self.on_command, COMMAND_QOS)
+        if not composed:  # composed: the loop hands the commands over; none from the topic
+            self.command_subscription = self.create_subscription(
+                JointCommand, 'joint_commands', self.on_command, COMMAND_QOS)
         self._own_services = [self.create_service(Reset, '~/reset', self._on_reset),
                           self.create_service(Trigger, '~/estop', self._on_estop)]
         self._status_timer = self.create_timer(1.0 / self._param('status_rate'),
                                                self._publish_status)
         self.get_logger().info(
             f'configured: model={self._model.NAME} period={self._param("period") * 1e3:.3f} ms '
-            f'clock_mode={self._clock_mode} max_effort={self.hw.max_effort} N m')
+            f'clock_mode={self._clock_mode} max_effort={self.hw.max_effort} N m'
+            + (' composed: commands from the in-process controller' if composed else ''))
         return TransitionCallbackReturn.SUCCESS
 
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
@@ -300,7 +340,9 @@ class PlantNode(LifecycleNode):
 
     def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
         self._stop_loop()
-        self.destroy_subscription(self.command_subscription)
+        if self.command_subscription is not None:
+            self.destroy_subscription(self.command_subscription)
+            self.command_subscription = None
         for srv in self._own_services:
             self.destroy_service(srv)
         self.destroy_timer(self._status_timer)
@@ -434,9 +476,11 @@ class PlantNode(LifecycleNode):
         if self.hw is None:
             return
         # Two controllers commanding one rig fight each other; no message field tells their
-        # commands apart, so the plant refuses to be driven while it sees more than one.
-        topic = self.command_subscription.topic_name
-        publishers = self.count_publishers(topic)
+        # commands apart, so the plant refuses to be driven while it sees more than one. A
+        # composed plant takes no command from the topic: another publisher cannot drive it.
+        sub = self.command_subscription
+        topic = sub.topic_name if sub is not None else ''
+        publishers = self.count_publishers(topic) if sub is not None else 0
         with self.lock:
             gate = self.gate
             if publishers > 1 and gate.armed and not gate.fault:

@@ -49,6 +49,41 @@ PLANT_AND_CONTROLLER = (
 )
 
 
+# The golf and double experiments composed: plant and controller in one process, the controller
+# called from the plant's loop (``ros2 run pendulum_bringup stack``); same node names, same file.
+COMPOSED_STACK = (
+    NodeSpec('stack', 'pendulum_bringup', 'stack', ('-p', 'clock_mode:={clock}')),
+)
+COMPOSITIONS = ('distributed', 'composed')
+
+
+def composition(params: Mapping, composed_flag: bool, cannot_compose: str = '') -> str:
+    """How a run places the plant and the controller: ``distributed`` or ``composed``.
+
+    Parameters
+    ----------
+    params : mapping
+        The parsed parameter file; its ``plant.ros__parameters.composition`` is the default.
+    composed_flag : bool
+        ``--composed`` on the command line (wins over the file).
+    cannot_compose : str
+        Why the experiment cannot run composed ('': it can).
+
+    Raises
+    ------
+    ValueError
+        A composition the file names that does not exist, or composed where it cannot be.
+    """
+    value = 'composed' if composed_flag else (
+        params.get('plant', {}).get('ros__parameters', {}).get('composition', 'distributed'))
+    if value not in COMPOSITIONS:
+        raise ValueError(f'plant.composition must be one of {", ".join(COMPOSITIONS)}; '
+                         f'got {value!r}')
+    if value == 'composed' and cannot_compose:
+        raise ValueError(f'cannot run composed: {cannot_compose}')
+    return value
+
+
 def recorder_spec(output: str | pathlib.Path) -> NodeSpec:
     """The recorder writing every topic to ``output`` (its section of the parameter file too)."""
     return NodeSpec('recorder', 'pendulum_bag', 'recorder', ('-p', f'output:={output}'))

@@ -4,6 +4,11 @@ An experiment is a class constructed with the controller node. It declares its
 own parameters (validated), creates its subscriptions, publishers and action
 servers on that node, and commands the plant only while it is armed. The node
 itself only selects, holds and tears down the experiment.
+
+An experiment that can run composed (in the plant's process, called from its loop) takes
+``in_process=True`` and offers ``answer(state) -> JointCommand | None`` and
+``on_impact(impact)``, the per-tick step its ``joint_states`` subscription runs otherwise; its
+class attribute ``cannot_compose`` is then ''. Otherwise ``cannot_compose`` says why not.
 """
 
 import importlib

@@ -11,6 +11,10 @@ link energies, the link-1 reference, hold time) and offers the transfer as the a
 ``hold_time`` reached and the ``final_phase``) comes once the target has been held
 ``hold_time`` seconds.
 
+Composed (``in_process``: ``ros2 run pendulum_bringup stack``) the plant's loop calls
+:meth:`DoubleTransferExperiment.answer`, the step the ``joint_states`` subscription runs
+otherwise; there is then no such subscription.
+
 Between goals the machine keeps holding the last target (the plant is never left unanswered
 once a transfer has started).
 """
@@ -55,11 +59,22 @@ PARAMETERS = [
 
 
 class DoubleTransferExperiment:
-    """ROS wiring of the double pendulum transfer machine on the controller node."""
+    """ROS wiring of the double pendulum transfer machine on the controller node.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        The controller node.
+    in_process : bool
+        Composed: the plant's loop calls :meth:`answer` (the ``InProcessController`` hook of
+        ``pendulum_sim.in_process``); no subscription to the states.
+    """
 
     name = 'double_transfer'
+    cannot_compose = ''
+    """Why the experiment cannot run in the plant's process ('': it can)."""
 
-    def __init__(self, node: Node) -> None:
+    def __init__(self, node: Node, in_process: bool = False) -> None:
         self.node = node
         # double.*: the tunables, with the units and ranges the config enforces.
         self._config = ConfigParameters(node, DoubleConfig, 'double.')
@@ -82,7 +97,8 @@ class DoubleTransferExperiment:
             COMMAND_PUBLISHER_QOS)
         self._status_pub = node.create_publisher(DoubleTransferStatus, '~/status',
             STATUS_PUBLISHER_QOS)
-        node.create_subscription(JointState, 'joint_states', self._on_state, STATE_QOS)
+        if not in_process:
+            node.create_subscription(JointState, 'joint_states', self._on_state, STATE_QOS)
         self._action = ActionServer(
             node, StateTransfer, 'double/transfer', execute_callback=self._execute,
             goal_callback=self._on_goal, cancel_callback=self._on_cancel)
@@ -113,8 +129,13 @@ class DoubleTransferExperiment:
 
     # -- the loop --------------------------------------------------------------------------
     def _on_state(self, msg: JointState) -> None:
+        self.answer(msg)
+
+    def answer(self, msg: JointState) -> JointCommand | None:
+        """One tick: the command answering ``msg`` (published, with the status and the
+        feedback), or None (not armed, or a short state)."""
         if len(msg.position) < 3 or len(msg.velocity) < 3:
-            return
+            return None
         t = to_seconds(msg.header.stamp)
         with self._lock:
             self._last_t = t
@@ -129,7 +150,7 @@ class DoubleTransferExperiment:
         if not armed:
             if answer.finished:
                 self._finish()
-            return
+            return None
         x = np.array([*msg.position[:3], *msg.velocity[:3]], dtype=float)
         cmd = self._cmd
         cmd.header.stamp = self.node.get_clock().now().to_msg()
@@ -145,6 +166,10 @@ class DoubleTransferExperiment:
             self._goal.publish_feedback(fb)
         if answer.finished:
             self._finish()
+        return cmd
+
+    def on_impact(self, msg: object) -> None:
+        """The double rig has no ball: no plant event to take."""
 
     def _finish(self):
         if self._done is not None and not self._done.done():

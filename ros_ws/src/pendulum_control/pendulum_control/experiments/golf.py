@@ -5,6 +5,11 @@ carrying the stamp of the state it answers (so the plant can run in lockstep
 and measure latency), publishes ``~/status`` (``pendulum_msgs/GolfStatus``)
 and offers the experiment as an action: ``golf/swing`` (``pendulum_msgs/GolfSwing``).
 
+Composed (``in_process``, in the plant's process: ``ros2 run pendulum_bringup stack``) the
+plant's loop calls :meth:`GolfExperiment.answer` and :meth:`GolfExperiment.on_impact` itself,
+and the experiment subscribes to neither ``joint_states`` nor ``golf/impact``; the answer is the
+same per-tick step the subscription runs, and still publishes the command and the status.
+
 It only commands the plant while *armed*: from the start of a swing until the
 shot is over and the plant at rest (it then holds the base). A dead controller
 is the plant's business: its watchdog zeroes the effort.
@@ -55,11 +60,22 @@ class GolfExperiment:
     The controller decides every answer, its order against impacts and the finish rule (the
     offline loop runs the same object); this class keeps the transport: the inline taker,
     publishing, the lock, feedback and the action.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        The controller node.
+    in_process : bool
+        Composed: the plant's loop calls :meth:`answer` and :meth:`on_impact` (the
+        ``InProcessController`` hook of ``pendulum_sim.in_process``); no subscription to the
+        states and impacts.
     """
 
     name = 'golf'
+    cannot_compose = ''
+    """Why the experiment cannot run in the plant's process ('': it can)."""
 
-    def __init__(self, node: Node) -> None:
+    def __init__(self, node: Node, in_process: bool = False) -> None:
         self.node = node
         # golf.*: the tunables, with the units and ranges the config enforces.
         self._config = ConfigParameters(node, GolfConfig, 'golf.')
@@ -78,6 +94,7 @@ class GolfExperiment:
         self._last_feedback_t = -1.0
 
         self._cmd = JointCommand()
+        self._clock = node.get_clock()
         # One single-threaded executor runs everything: the swing action's execute
         # callback is a coroutine awaiting a Future that the state callback completes,
         # so nothing blocks the 1.5 ms control path.
@@ -85,8 +102,10 @@ class GolfExperiment:
             COMMAND_PUBLISHER_QOS)
         self._status_pub = self.node.create_publisher(GolfStatus, '~/status',
             STATUS_PUBLISHER_QOS)
-        self.node.create_subscription(JointState, 'joint_states', self._on_state, STATE_QOS)
-        self.node.create_subscription(GolfImpact, 'golf/impact', self._on_impact, LATCHED_QOS)
+        if not in_process:
+            self.node.create_subscription(JointState, 'joint_states', self._on_state, STATE_QOS)
+            self.node.create_subscription(GolfImpact, 'golf/impact', self.on_impact,
+                                          LATCHED_QOS)
         self.node.create_subscription(PlantStatus, 'plant/status', self._on_plant_status,
                                       STATE_QOS)
         self._action = ActionServer(
@@ -142,7 +161,7 @@ class GolfExperiment:
             if taker is None:
                 from pendulum_common.rt_wait import InlineTaker
                 try:
-                    taker = InlineTaker(node, (self._on_state, self._on_impact))
+                    taker = InlineTaker(node, (self._on_state, self.on_impact))
                 except LookupError:
                     taker = False  # not subscribed through the node: the executor path only
             lockstep = node.count_publishers('/clock') > 0
@@ -150,44 +169,64 @@ class GolfExperiment:
         taker = inline[0] and not inline[2]
         decimation = node.get_parameter('status_decimation').value
         result_after = node.get_parameter('result_after_impact').value
-        clock = node.get_clock()
-        cmd = self._cmd
         until = now_ns + 100_000_000
         while msg is not None:
-            if len(msg.position) < 2 or len(msg.velocity) < 2:
+            if not self._step(msg, decimation, result_after)[1]:
                 return
-            stamp = msg.header.stamp
-            t = to_seconds(stamp)
-            with self._lock:
-                self._last_state_t = t
-                if not self.armed:
-                    return
-                controller = self.controller
-                controller.result_after_impact = result_after  # may change at run time
-                answer = controller.answer(t, msg.position, msg.velocity)
-                if answer.broken:
-                    self._disarm(t, f'plant state stream broken: {answer.broken}')
-                    return
-            cmd.header.stamp = clock.now().to_msg()
-            cmd.state_stamp = stamp
-            cmd.effort = [float(answer.effort[0])]
-            self._cmd_pub.publish(cmd)
-            if answer.repeat:
-                return
-            self._n_states += 1
-            if self._n_states % decimation == 0:
-                self._publish_status(stamp)
-            if self._goal is not None and t - self._last_feedback_t >= 0.1:
-                self._last_feedback_t = t
-                self._publish_feedback()
-            if answer.finished:
-                due = self._done is not None and not self._done.done()
-                self._finish()
-                if due:
-                    return  # the executor completes the action
             if not taker or time.perf_counter_ns() > until:
                 return
             msg = inline[0].next(20_000_000)
+
+    def answer(self, state: JointState) -> JointCommand | None:
+        """Composed: the command answering ``state`` (published too), or None (unarmed)."""
+        node = self.node
+        return self._step(state, node.get_parameter('status_decimation').value,
+                          node.get_parameter('result_after_impact').value)[0]
+
+    def _step(self, msg: JointState, decimation: int,
+              result_after: float) -> tuple[JointCommand | None, bool]:
+        """One tick: answer ``msg``, publish the command, the status and the feedback.
+
+        Returns
+        -------
+        command : JointCommand or None
+            What was published (None: nothing; unarmed, a short state, a broken stream).
+        more : bool
+            The inline taker may take the next state (False: back to the executor).
+        """
+        if len(msg.position) < 2 or len(msg.velocity) < 2:
+            return None, False
+        stamp = msg.header.stamp
+        t = to_seconds(stamp)
+        with self._lock:
+            self._last_state_t = t
+            if not self.armed:
+                return None, False
+            controller = self.controller
+            controller.result_after_impact = result_after  # may change at run time
+            answer = controller.answer(t, msg.position, msg.velocity)
+            if answer.broken:
+                self._disarm(t, f'plant state stream broken: {answer.broken}')
+                return None, False
+        cmd = self._cmd
+        cmd.header.stamp = self._clock.now().to_msg()
+        cmd.state_stamp = stamp
+        cmd.effort = [float(answer.effort[0])]
+        self._cmd_pub.publish(cmd)
+        if answer.repeat:
+            return cmd, False
+        self._n_states += 1
+        if self._n_states % decimation == 0:
+            self._publish_status(stamp)
+        if self._goal is not None and t - self._last_feedback_t >= 0.1:
+            self._last_feedback_t = t
+            self._publish_feedback()
+        if answer.finished:
+            due = self._done is not None and not self._done.done()
+            self._finish()
+            if due:
+                return cmd, False  # the executor completes the action
+        return cmd, True
 
     def _on_plant_status(self, msg):
         # A latched plant fault (watchdog, e-stop) ends the swing now rather than at a phase
@@ -220,7 +259,8 @@ class GolfExperiment:
         fb.energy = float(s['energy']) if math.isfinite(s['energy']) else 0.0
         self._goal.publish_feedback(fb)
 
-    def _on_impact(self, msg):
+    def on_impact(self, msg: GolfImpact) -> None:
+        """The plant's shot (``golf/impact``, or composed from the plant's loop)."""
         with self._lock:
             if not self.armed:
                 return

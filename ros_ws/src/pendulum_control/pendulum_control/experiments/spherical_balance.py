@@ -78,6 +78,9 @@ class SphericalBalanceExperiment:
     """
 
     name = 'spherical_balance'
+    cannot_compose = ('its answers wait on the tip measurements the camera and vision processes '
+                      "publish over DDS, which would stall the plant's loop; run it distributed")
+    """Why the experiment cannot run in the plant's process."""
 
     def __init__(self, node: Node) -> None:
         self.node = node
