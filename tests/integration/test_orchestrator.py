@@ -37,6 +37,28 @@ def test_golf_recorded_with_figures(own_domain, tmp_path, capsys):
 
 
 @pytest.mark.slow
+def test_golf_composed_recorded(own_domain, tmp_path):
+    """``--composed``: one stack process; the recorder sees the topics of the two processes."""
+    bag, summary = tmp_path / 'golf.mcap', tmp_path / 'golf.json'
+    code = main(['golf', '--clock', 'lockstep', '--composed', '--record', str(bag),
+                 '--summary', str(summary), '--quiet', '--timeout', '900'])
+    s = json.loads(summary.read_text())
+    assert code == 0, s
+    assert s['composition'] == 'composed'
+    assert s['success'] and s['node_exit_codes'] == {'stack': 0, 'recorder': 0}
+    assert abs(s['base_error_at_impact_rad']) < 0.05
+    assert s['samples']['controller_status'] > 100
+    assert s['timing']['simulated_s'] > s['time_to_impact_s'] > 0.0
+    assert s['timing']['goal_wall_s'] > 0.0
+    topics = ['/joint_states', '/joint_commands', '/controller/status', '/golf/impact']
+    seen = {t: 0 for t in topics}
+    for msg, _ in BagReader(bag).decoded(topics=topics):
+        seen[msg.topic] += 1
+    assert seen['/golf/impact'] == 1
+    assert min(seen.values()) > 0, seen
+
+
+@pytest.mark.slow
 def test_double_hold_time_comes_from_the_result(own_domain, tmp_path):
     summary = tmp_path / 'double.json'
     code = main(['double', '--clock', 'lockstep', '--path', 'DD-UD', '--summary', str(summary),

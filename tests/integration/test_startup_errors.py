@@ -29,6 +29,8 @@ def error_line(result, program):
     (['-p', 'max_effort:=nan'], 'max_effort'),
     (['-p', 'model_params.m1:=-0.5'], 'm1 must be > 0'),
     (['-p', 'initial_position:=[0.0, 1.0, 2.0]'], 'initial_position must have 2 entries'),
+    (['-p', 'composition:=sideways'], 'composition must be one of'),
+    (['-p', 'composition:=composed'], 'needs the controller in this process'),
 ])
 def test_plant_refuses_bad_parameters(args, expected):
     result = run('pendulum_sim', 'plant', '--ros-args', *args)
@@ -65,6 +67,18 @@ def test_vision_refuses_bad_parameters(args, expected):
     assert expected in error_line(result, 'vision')
 
 
+@pytest.mark.parametrize('args,expected', [
+    (['-p', 'experiment:=spherical_balance'],
+     'experiment spherical_balance cannot run composed: its answers wait on the tip'),
+    (['-p', 'clock_mode:=warp'], 'clock_mode must be one of'),
+    (['-p', 'golf.kd:=1.0'], 'kd'),
+])
+def test_stack_refuses_bad_parameters(args, expected):
+    result = run('pendulum_bringup', 'stack', '--ros-args', *args)
+    assert result.returncode == 2
+    assert expected in error_line(result, 'stack')
+
+
 def test_camera_refuses_bad_parameters():
     result = run('pendulum_sim', 'camera', '--ros-args', '-p', 'rate:=-5.0')
     assert result.returncode == 2
@@ -95,6 +109,23 @@ def test_orchestrator_refuses_bad_params_files(tmp_path, capsys, text, expected)
     assert err.startswith('experiment: error:') and expected in err and '\n' not in err
 
 
+@pytest.mark.parametrize('args,params,expected', [
+    (['spherical', '--composed'], None, 'spherical: cannot run composed: the controller is driven'),
+    (['golf'], 'plant:\n  ros__parameters:\n    composition: sideways\n',
+     'plant.composition must be one of distributed, composed'),
+    (['spherical'], 'plant:\n  ros__parameters:\n    composition: composed\n',
+     'spherical: cannot run composed'),
+])
+def test_orchestrator_refuses_what_cannot_be_composed(tmp_path, capsys, args, params, expected):
+    if params is not None:
+        path = tmp_path / 'params.yaml'
+        path.write_text(params)
+        args = [*args, '--params', str(path)]
+    assert experiment_main(args) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith('experiment: error:') and expected in err and '\n' not in err
+
+
 @pytest.mark.parametrize('args', [['golf', '--timeout', '-1'], ['golf', '--record', 'x.txt'],
                                   ['golf', '--clock', 'warp'], ['dance']])
 def test_orchestrator_refuses_bad_options(args, capsys):
@@ -107,6 +138,7 @@ def test_orchestrator_refuses_bad_options(args, capsys):
 @pytest.mark.parametrize('pkg,exe,ready', [
     ('pendulum_sim', 'plant', 'active'),
     ('pendulum_control', 'controller', 'experiment: golf'),
+    ('pendulum_bringup', 'stack', 'active'),
 ])
 def test_a_signal_stops_a_node_cleanly(tmp_path, private_ros_domain, pkg, exe, ready, sig):
     node = NodeProcess(exe, pkg, exe, [], tmp_path, env={
