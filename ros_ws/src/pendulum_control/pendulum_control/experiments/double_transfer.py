@@ -160,10 +160,11 @@ class DoubleTransferExperiment:
         self._n_states += 1
         if self._n_states % self.node.get_parameter('status_decimation').value == 0:
             self._publish_status(msg.header.stamp, x)
-        if self._goal is not None and t - self._last_feedback_t >= 0.1:
+        goal = self._goal  # once: composed, the executor's thread may clear it meanwhile
+        if goal is not None and t - self._last_feedback_t >= 0.1:
             self._last_feedback_t = t
             fb = StateTransfer.Feedback(phase=m.phase, equilibrium=m.equilibrium)
-            self._goal.publish_feedback(fb)
+            goal.publish_feedback(fb)
         if answer.finished:
             self._finish()
         return cmd

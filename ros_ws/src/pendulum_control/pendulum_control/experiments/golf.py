@@ -218,9 +218,10 @@ class GolfExperiment:
         self._n_states += 1
         if self._n_states % decimation == 0:
             self._publish_status(stamp)
-        if self._goal is not None and t - self._last_feedback_t >= 0.1:
+        goal = self._goal  # once: composed, the executor's thread may clear it meanwhile
+        if goal is not None and t - self._last_feedback_t >= 0.1:
             self._last_feedback_t = t
-            self._publish_feedback()
+            self._publish_feedback(goal)
         if answer.finished:
             due = self._done is not None and not self._done.done()
             self._finish()
@@ -250,14 +251,14 @@ class GolfExperiment:
         if self._done is not None and not self._done.done():
             self._done.set_result(True)
 
-    def _publish_feedback(self):
+    def _publish_feedback(self, goal):
         with self._lock:
             s = self.machine.status()
         fb = GolfSwingAction.Feedback()
         fb.phase = s['phase']
         fb.head_speed = float(s['head_speed']) if math.isfinite(s['head_speed']) else 0.0
         fb.energy = float(s['energy']) if math.isfinite(s['energy']) else 0.0
-        self._goal.publish_feedback(fb)
+        goal.publish_feedback(fb)
 
     def on_impact(self, msg: GolfImpact) -> None:
         """The plant's shot (``golf/impact``, or composed from the plant's loop)."""
