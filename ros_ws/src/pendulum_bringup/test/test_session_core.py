@@ -3,8 +3,10 @@
 import json
 
 from pendulum_bringup.core.session import (
+    COMPOSED_STACK,
     Deadline,
     NodeSpec,
+    composition,
     finite_or,
     first_entries,
     phase_changes,
@@ -14,6 +16,7 @@ from pendulum_bringup.core.session import (
     recorder_spec,
     write_summary,
 )
+import pytest
 
 
 def test_node_arguments_put_the_parameter_file_first_and_fill_in_the_clock():
@@ -71,3 +74,21 @@ def test_summary_file_and_progress_line(tmp_path):
     line = progress_text('golf t=1.0', width=20)
     assert line == '\rgolf t=1.0          ' and len(progress_text('x' * 300)) == 101
     assert finite_or(float('nan')) == 0.0 and finite_or(2.5) == 2.5
+
+
+def test_composition_comes_from_the_flag_then_the_file():
+    file = {'plant': {'ros__parameters': {'composition': 'composed'}}}
+    assert composition({}, False) == 'distributed'
+    assert composition(file, False) == 'composed'
+    assert composition({}, True) == 'composed'
+    with pytest.raises(ValueError, match='plant.composition must be one of'):
+        composition({'plant': {'ros__parameters': {'composition': 'fused'}}}, False)
+    with pytest.raises(ValueError, match='cannot run composed: a camera'):
+        composition(file, False, cannot_compose='a camera')
+    assert composition({}, False, cannot_compose='a camera') == 'distributed'
+
+
+def test_the_composed_stack_is_one_process_with_the_clock():
+    (stack,) = COMPOSED_STACK
+    assert (stack.package, stack.executable) == ('pendulum_bringup', 'stack')
+    assert stack.arguments('g.yaml', 'lockstep')[-1] == 'clock_mode:=lockstep'
