@@ -8,7 +8,7 @@ at most :data:`FLUSH_TIMEOUT_S`, until every reliable reader has acknowledged wh
 publishers sent (:func:`flush_publishers`).
 """
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 import signal
 import sys
 import threading
@@ -60,12 +60,17 @@ def flush_publishers(node: Node, timeout_s: float = FLUSH_TIMEOUT_S) -> list[str
     return behind
 
 
+def _nodes(made):
+    return tuple(made) if isinstance(made, Sequence) else (made,)
+
+
 def _one_line(exc):
     text = str(exc).strip().splitlines()
     return text[0] if text else type(exc).__name__
 
 
-def run_node(program: str, make_node: Callable[[], Node], args: list[str] | None = None,
+def run_node(program: str, make_node: Callable[[], Node | Sequence[Node]],
+             args: list[str] | None = None,
              start: Callable[[Node], None] | None = None,
              spin: Callable[[Executor, Node], None] | None = None,
              close: Callable[[Node, int], int] | None = None,
@@ -77,7 +82,9 @@ def run_node(program: str, make_node: Callable[[], Node], args: list[str] | None
     program : str
         Executable name used in error messages.
     make_node : callable
-        ``make_node() -> Node``.
+        ``make_node() -> Node``, or a sequence of nodes that share the process (a composed
+        stack): all on the one executor, destroyed in their order; ``start``, ``spin`` and
+        ``close`` then get the sequence.
     args : list of str, optional
         Command-line arguments (``sys.argv`` by default).
     start : callable, optional
@@ -123,7 +130,8 @@ def run_node(program: str, make_node: Callable[[], Node], args: list[str] | None
         node = make_node()
         if start is not None:
             start(node)
-        executor.add_node(node)
+        for each in _nodes(node):
+            executor.add_node(each)
         if own_signals:
             while not stop.is_set():
                 executor.spin_once(timeout_sec=0.05)
@@ -148,12 +156,15 @@ def run_node(program: str, make_node: Callable[[], Node], args: list[str] | None
             if close is not None:
                 code = close(node, code)
             if own_signals and rclpy.ok():
-                behind = flush_publishers(node)
+                deadline = time.monotonic() + FLUSH_TIMEOUT_S
+                behind = [topic for each in _nodes(node) for topic in flush_publishers(
+                    each, max(0.0, deadline - time.monotonic()))]
                 if behind:
                     print(f'{program}: warning: not acknowledged by every reader within '
                           f'{FLUSH_TIMEOUT_S:g} s: {", ".join(behind)} (a reader still behind '
                           'misses the rest)', file=sys.stderr)
-            node.destroy_node()
+            for each in _nodes(node):
+                each.destroy_node()
         executor.shutdown()
         if rclpy.ok():
             rclpy.shutdown()
