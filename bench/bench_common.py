@@ -2,6 +2,7 @@
 
 import json
 import os
+import pathlib
 
 
 def loadavg() -> list[float]:
@@ -16,3 +17,12 @@ def report(res: dict, print_result, out: str | None) -> dict:
         with open(out, 'w', encoding='utf-8') as f:
             json.dump(res, f, indent=2)
     return res
+
+
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU time of process ``pid`` so far [s] (NaN once it is gone)."""
+    try:
+        fields = pathlib.Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    except OSError:
+        return float('nan')
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')

@@ -23,8 +23,7 @@ import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / 'bench'))
-from bench_common import loadavg, report  # noqa: E402
-from realtime_stack import cpu_seconds  # noqa: E402
+from bench_common import cpu_seconds, loadavg, report  # noqa: E402
 
 
 def one_rate(rate, seconds, tmp):

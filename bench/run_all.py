@@ -1,9 +1,10 @@
 """Run the six benchmarks and write their figures to one JSON file.
 
-Usage: python bench/run_all.py [--out docs/benchmarks.json] [--duration 60] [--quick]
+Usage: python bench/run_all.py [--out docs/benchmarks.json] [--runs 3] [--quick]
 (``make bench`` runs it in the stack's environment; about 3 minutes.)
 
-1. tick and 2. loop latency share one 60 s run of the realtime golf stack (bench/realtime_stack.py);
+1. tick and 2. loop latency share the realtime golf experiment, measured from its recording
+beside the naive rclpy pair (bench/realtime_recorded.py);
 3. throughput (bench_throughput.py); 4. recording (bench_recording.py); 5. vision
 (bench_vision.py); 6. lossless lockstep recording (bench_lockstep_recording.py). Each table
 shows its baseline, measured in the same run. Every figure
@@ -24,26 +25,23 @@ import bench_lockstep_recording  # noqa: E402
 import bench_recording  # noqa: E402
 import bench_throughput  # noqa: E402
 import bench_vision  # noqa: E402
-import realtime_stack  # noqa: E402
+import realtime_recorded  # noqa: E402
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--out', default='docs/benchmarks.json')
-    ap.add_argument('--duration', type=float, default=60.0, help='realtime stack run [s]')
+    ap.add_argument('--runs', type=int, default=3, help='realtime golf experiments')
     ap.add_argument('--quick', action='store_true', help='short runs (a smoke test)')
     args = ap.parse_args(argv)
-    duration = 10.0 if args.quick else args.duration
     t0 = time.time()
     res = {'date_utc': time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime()),
            'machine': {'cores': os.cpu_count(), 'platform': platform.platform(),
                        'cpu': _cpu_model(), 'python': platform.python_version(),
                        'loadavg_at_start': [round(v, 2) for v in os.getloadavg()]}}
     print(f"machine: {res['machine']}")
-    tick, loop = realtime_stack.run(duration)
-    realtime_stack.print_tick(tick)
-    realtime_stack.print_loop(loop)
-    res['tick'], res['loop_latency'] = tick, loop
+    res['realtime_recorded'] = realtime_recorded.main(
+        ['--runs', '1' if args.quick else str(args.runs)])
     res['throughput'] = bench_throughput.main(
         ['--sim-seconds', '3' if args.quick else '7'])
     res['recording'] = bench_recording.main(
