@@ -4,14 +4,26 @@ Out-of-range or mistyped parameters, unknown names and unreadable parameter
 files end the process with exit status 2 and ``<exe>: error: <reason>`` on
 stderr; a failure of the node's own work (a recording that cannot be written) with status 1;
 SIGINT and SIGTERM end it cleanly with status 0.
+
+The executor: ``PENDULUM_EXECUTOR=events`` asks for rclpy's EventsExecutor
+(``rclpy.experimental``), ``single`` for the SingleThreadedExecutor; unset, a node gets
+:data:`DEFAULT_EXECUTOR`. An environment variable, as ``RMW_IMPLEMENTATION`` chooses the
+middleware: it is machinery, not behaviour, it must be known before the node exists (the
+executor is built first, see :func:`run_node`) and the processes an orchestrator starts inherit
+it. A node that takes messages past its executor (``pendulum_common.exclusive``,
+``pendulum_common.rt_wait.InlineTaker``) says so with ``events_refused`` and keeps the
+SingleThreadedExecutor; so does every node when this rclpy has no EventsExecutor, or refuses to
+build one. Each fallback is one warning line on stderr.
 """
 
 from collections.abc import Callable
+import os
 import signal
 import sys
 import threading
 
 import rclpy
+from rclpy.context import Context
 from rclpy.exceptions import ParameterException
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -21,6 +33,64 @@ try:  # the pybind11 error type of rcl (a malformed --params-file)
     from rclpy._rclpy_pybind11 import RCLError
 except ImportError:  # pragma: no cover - other rclpy builds
     RCLError = RuntimeError
+
+
+EXECUTOR_ENV = 'PENDULUM_EXECUTOR'
+EXECUTORS = ('single', 'events')
+DEFAULT_EXECUTOR = 'single'
+
+
+def executor_kind(environ: dict[str, str] | None = None) -> str:
+    """The executor asked for by ``PENDULUM_EXECUTOR`` (:data:`DEFAULT_EXECUTOR` if unset).
+
+    Raises
+    ------
+    ValueError
+        An unknown name.
+    """
+    value = (os.environ if environ is None else environ).get(EXECUTOR_ENV, '').strip().lower()
+    if not value:
+        return DEFAULT_EXECUTOR
+    if value not in EXECUTORS:
+        raise ValueError(f'{EXECUTOR_ENV}={value!r}: expected one of {", ".join(EXECUTORS)}')
+    return value
+
+
+def make_executor(kind: str | None = None, context: Context | None = None,
+                  program: str = 'node', events_refused: str | None = None
+                  ) -> tuple[Executor, str]:
+    """The executor of ``kind`` (default: :func:`executor_kind`), or the fallback.
+
+    Parameters
+    ----------
+    kind : str, optional
+        ``events`` or ``single``.
+    context : rclpy.context.Context, optional
+        The context (default: the global one).
+    program : str
+        Name in the warning line.
+    events_refused : str, optional
+        Why this node cannot run on the EventsExecutor; it then gets the SingleThreadedExecutor.
+
+    Returns
+    -------
+    (Executor, str)
+        The executor and the kind it is (``single`` after a fallback).
+    """
+    kind = executor_kind() if kind is None else kind
+    if kind == 'events':
+        reason = events_refused
+        if reason is None:
+            try:
+                from rclpy.experimental import EventsExecutor
+                return EventsExecutor(context=context), 'events'
+            except ImportError:
+                reason = 'this rclpy has no rclpy.experimental.EventsExecutor'
+            except Exception as exc:  # noqa: BLE001 - any refusal of the C++ executor
+                reason = f'the EventsExecutor was refused: {_one_line(exc)}'
+        print(f'{program}: warning: {reason}; using the SingleThreadedExecutor',
+              file=sys.stderr)
+    return SingleThreadedExecutor(context=context), 'single'
 
 
 def _one_line(exc):
@@ -33,7 +103,7 @@ def run_node(program: str, make_node: Callable[[], Node], args: list[str] | None
              spin: Callable[[Executor, Node], None] | None = None,
              close: Callable[[Node, int], int] | None = None,
              failures: tuple[type[BaseException], ...] = (),
-             deliver_before_shutdown: bool = False) -> int:
+             deliver_before_shutdown: bool = False, events_refused: str | None = None) -> int:
     """Initialise rclpy, build the node, optionally ``start(node)``, spin until shutdown.
 
     Parameters
@@ -59,6 +129,8 @@ def run_node(program: str, make_node: Callable[[], Node], args: list[str] | None
         SIGINT and SIGTERM end the spin but leave the context valid until the node is
         destroyed, so that it can still publish and wait for acknowledgements on its way out
         (rclpy's own handlers shut the context down at once). Not with ``spin``.
+    events_refused : str, optional
+        Why the node cannot run on the EventsExecutor (see :func:`make_executor`).
 
     Returns
     -------
@@ -66,6 +138,11 @@ def run_node(program: str, make_node: Callable[[], Node], args: list[str] | None
         0, 1 (a failure), 2 (bad start-up input) or what ``close`` returns.
     """
     stop = threading.Event()
+    try:
+        kind = executor_kind()
+    except ValueError as exc:
+        print(f'{program}: error: {exc}', file=sys.stderr)
+        return 2
     try:
         if deliver_before_shutdown:
             rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
@@ -81,7 +158,7 @@ def run_node(program: str, make_node: Callable[[], Node], args: list[str] | None
     # The executor exists before the node announces itself: a signal that shuts the context
     # down while an executor is being built leaves a half-made executor behind, whose
     # finaliser prints a traceback.
-    executor = SingleThreadedExecutor()
+    executor, used = make_executor(kind, program=program, events_refused=events_refused)
     try:
         node = make_node()
         if start is not None:
@@ -90,6 +167,10 @@ def run_node(program: str, make_node: Callable[[], Node], args: list[str] | None
         if deliver_before_shutdown:
             while not stop.is_set():
                 executor.spin_once(timeout_sec=0.05)
+        elif spin is None and used == 'events':
+            # The EventsExecutor's spin() keeps the GIL while it waits; spin_once releases it.
+            while rclpy.ok():
+                executor.spin_once(timeout_sec=0.1)
         elif spin is None:
             executor.spin()
         else:
