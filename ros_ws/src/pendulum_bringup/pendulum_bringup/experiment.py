@@ -97,6 +97,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f'experiment: error: {exc}', file=sys.stderr)
         return 2
     # Imported here: the parameter file's errors need no ROS.
+    from pendulum_common.node_main import executor_kind
+    try:
+        executor_kind()
+    except ValueError as exc:
+        print(f'experiment: error: {exc}', file=sys.stderr)
+        return 2
     from pendulum_bringup.session import run_experiment
     module, name = RUNNERS[args.name].split(':')
     experiment = getattr(importlib.import_module(module), name)(args, params)

@@ -1,7 +1,7 @@
 """One experiment session: the node processes, the graph they form, a goal, the summary.
 
 Modelled on nav2_simple_commander's ``BasicNavigator``: one object faces ROS (its own context,
-node and single-threaded executor, spun only from the calling thread) and offers the steps an
+node and executor, spun only from the calling thread with ``spin_once``) and offers the steps an
 experiment is made of, each failing fast with a readable reason: start the node processes with
 the parameter file (:class:`~pendulum_bringup.processes.NodeProcess`, the recorder last), wait
 for what matters in the graph (an action server, a named node's subscription, the recorder's
@@ -24,8 +24,8 @@ import tempfile
 from typing import TYPE_CHECKING, Any
 
 import rclpy
+from pendulum_common.node_main import make_executor
 from rclpy.action import ActionClient
-from rclpy.executors import SingleThreadedExecutor
 from std_msgs.msg import String
 
 from pendulum_bringup.core.session import (
@@ -107,7 +107,8 @@ class ExperimentSession:
             self._context = rclpy.Context()
             rclpy.init(context=self._context)
             self.node = rclpy.create_node(f'experiment_{self.name}', context=self._context)
-            self._executor = SingleThreadedExecutor(context=self._context)
+            # PENDULUM_EXECUTOR chooses, as for the node processes (pendulum_common.node_main).
+            self._executor, _ = make_executor(context=self._context, program='experiment')
             self._executor.add_node(self.node)
             if self.record is not None:
                 self.node.create_subscription(String, '/recorder/status', self._on_recorder, 10)
