@@ -10,6 +10,9 @@ past the executor (``pendulum_common.exclusive.ExclusiveSubscription`` and
 What the EventsExecutor of rclpy 7.1.6 cannot do is asserted as it is, so a fixed rclpy
 fails here and is noticed:
 
+* a subscription callback taking the message info (``callback(msg, info)``, the recorder's
+  way to the reception stamp): ``spin_once`` raises ``SystemError: null argument to internal
+  routine`` and the message is lost;
 * a guard condition on a node: its ``spin_once`` raises ``RuntimeError: Guard conditions
   not supported`` (no node of the stack creates one);
 * ``spin()`` keeps the GIL while it waits, so any other Python thread of the process (a test's,
@@ -106,6 +109,27 @@ def test_subscription(spun, raw):
         return bool(got)
     wait_for(published_and_received, message='a message')
     assert isinstance(got[0], bytes if raw else String)
+
+
+@pytest.mark.parametrize('raw', [False, True])
+def test_subscription_with_message_info(spun, raw):
+    make_node, kind, errors = spun
+    node = make_node('sub_info')
+    got = []
+    node.create_subscription(String, 'info_chatter', lambda m, info: got.append(info), 10,
+                             raw=raw)
+    pub = node.create_publisher(String, 'info_chatter', 10)
+    wait_for(lambda: pub.get_subscription_count() > 0, message='matched')
+
+    def published_and_taken():
+        pub.publish(String(data='x'))
+        return bool(got or errors)
+    wait_for(published_and_taken, message='a message or an error')
+    if kind == 'events':
+        # The recorder's callbacks are of this kind: it keeps the SingleThreadedExecutor.
+        assert not got and isinstance(errors[0], SystemError)
+    else:
+        assert got[0]['received_timestamp'] > 0 and not errors
 
 
 def test_service(spun):

@@ -359,12 +359,20 @@ def _close(node: RecorderNode, code: int) -> int:
     return code
 
 
+# The log time is the middleware's reception stamp, which only a callback taking the message
+# info gets; rclpy 7.1.6's EventsExecutor fails on such callbacks
+# (tests/integration/test_events_executor.py).
+EVENTS_REFUSED = ('its callbacks take the message info (reception stamps), which '
+                  'the EventsExecutor fails on')
+
+
 def main(args: list[str] | None = None) -> int:
     """Entry point of the ``recorder`` executable."""
     # A bad topic list or output path is as much a failure of the recording as a full disk.
     return run_node('recorder', RecorderNode, args,
                     spin=lambda executor, node: spin_until_shutdown(executor),
-                    close=_close, failures=(ValueError, OSError, BagError))
+                    close=_close, failures=(ValueError, OSError, BagError),
+                    events_refused=EVENTS_REFUSED)
 
 if __name__ == '__main__':
     sys.exit(main())

@@ -23,8 +23,8 @@ import sys
 import tempfile
 from typing import TYPE_CHECKING, Any
 
-import rclpy
 from pendulum_common.node_main import make_executor
+import rclpy
 from rclpy.action import ActionClient
 from std_msgs.msg import String
 
