@@ -4,6 +4,10 @@
 (Fig. 12, paths 11, 16 and 13); any chain the machine knows
 (:data:`pendulum_control.core.double_transfer.LEGS`). Nodes: plant and controller (and the
 recorder). The summary's ``hold_s`` is the result's ``hold_time``.
+
+The orchestrator follows ``/controller/status`` and ``/plant/status`` (the tick count:
+``samples.joint_states``); the states, the figure's data, are read from the recording
+(``--record``) or, for ``--figures`` without one, subscribed to live.
 """
 
 from __future__ import annotations
@@ -48,8 +52,11 @@ class DoubleExperiment(Experiment):
         self.t, self.x, self.status_t, self.phase = [], [], [], []
         self.status = None
         self.result = None
-        # The states are the figure's data.
-        session.subscribe(JointState, '/joint_states', self._on_state, STATE_QOS)
+        self.ticks = 0
+        self.live_states = bool(self.args.figures and not self.args.record)
+        if self.live_states:
+            session.subscribe(JointState, '/joint_states', self._on_state, STATE_QOS)
+        session.watch_plant()
         session.subscribe(DoubleTransferStatus, '/controller/status', self._on_status,
                           STATE_QOS)
         self.client = session.action_client(StateTransfer, 'double/transfer')
@@ -66,7 +73,8 @@ class DoubleExperiment(Experiment):
     def drive(self, session: ExperimentSession) -> None:
         session.wait_for_server(self.client, 'the double/transfer action')
         session.wait_for_subscribers('/joint_states', ['controller'])
-        session.wait_for_own_subscriptions(['/joint_states'])
+        session.wait_for_own_subscriptions(
+            ['/plant/status', *(['/joint_states'] if self.live_states else [])])
         session.wait_for_recorder(matched=RECORDED, flowing=['/joint_states'])
         path, clock = self.path, self.args.clock
         goal = StateTransfer.Goal(target=path.split('-')[-1], path=path)
@@ -79,12 +87,13 @@ class DoubleExperiment(Experiment):
                     f'at={fb.equilibrium or "-":<3}{held}')
 
         self.result = session.run_goal(self.client, goal, f'the transfer goal {path}', show)
+        self.ticks = session.plant_ticks()
 
     def summary(self) -> dict:
         r = self.result
         entries = phase_changes(self.status_t, self.phase)
         t0 = entries[0][0] if entries else 0.0
-        t_end = self.t[-1] if self.t else 0.0
+        t_end = self.status_t[-1] if self.status_t else 0.0
         return {
             'path': self.path,
             'success': bool(r is not None and r.success),
@@ -95,10 +104,14 @@ class DoubleExperiment(Experiment):
             'final_phase': r.final_phase if r is not None else '',
             'phase_entries': [(round(t - t0, 4), ph) for t, ph in entries],
             'phase_times_s': phase_durations(entries, t_end),
-            'samples': {'joint_states': len(self.t), 'controller_status': len(self.phase)},
+            'samples': {'joint_states': self.ticks, 'controller_status': len(self.phase)},
         }
 
     def figures(self, out_dir: pathlib.Path) -> list[pathlib.Path]:
+        if self.args.record and not self.t:
+            from pendulum_bag.core.reader import BagReader
+            for _, msg in BagReader(self.args.record).decoded(topics=['/joint_states']):
+                self._on_state(msg)
         if not self.t:
             return []
         entries = phase_changes(self.status_t, self.phase)

@@ -4,6 +4,11 @@ Nodes: plant and controller (and the recorder with ``--record``). The swing star
 controller subscribes to the states and, with ``--record``, the recorder has the impact and
 status topics connected and the states flowing. The summary compares the impact with the
 paper's measurement.
+
+The orchestrator follows the controller's ``/controller/status`` and the plant's
+``/plant/status`` (its tick count: the summary's ``samples.joint_states``), not the 667 Hz state
+stream; it subscribes to the states only to draw the figures from live topics (``--figures``
+without ``--record``; with a recording they are drawn from the bag).
 """
 
 from __future__ import annotations
@@ -38,8 +43,10 @@ class GolfExperiment(Experiment):
     def attach(self, session: ExperimentSession) -> None:
         self.data = GolfData()
         self.result = None
-        # The states for the figures drawn from live topics and the summary's sample count.
-        session.subscribe(JointState, '/joint_states', self.data.add_state, STATE_QOS)
+        self.live_states = bool(self.args.figures and not self.args.record)
+        if self.live_states:
+            session.subscribe(JointState, '/joint_states', self.data.add_state, STATE_QOS)
+        session.watch_plant()
         session.subscribe(GolfStatus, '/controller/status', self.data.add_status, STATE_QOS)
         session.subscribe(GolfImpact, '/golf/impact', self.data.add_impact, LATCHED_QOS)
         self.client = session.action_client(GolfSwing, 'golf/swing')
@@ -48,7 +55,8 @@ class GolfExperiment(Experiment):
         session.wait_for_server(self.client, 'the golf/swing action')
         session.wait_for_subscribers('/joint_states', ['controller'])
         # The controller publishes its status only once armed: not waited for here.
-        session.wait_for_own_subscriptions(['/joint_states', '/golf/impact'])
+        session.wait_for_own_subscriptions(
+            ['/golf/impact', '/plant/status', *(['/joint_states'] if self.live_states else [])])
         session.wait_for_recorder(matched=RECORDED, flowing=['/joint_states'])
         goal = GolfSwing.Goal(target_speed=self.args.target_speed, ball_position=0.0)
         clock, data = self.args.clock, self.data
@@ -62,6 +70,7 @@ class GolfExperiment(Experiment):
         # The latched impact may arrive after the result.
         session.wait_until(lambda: data.impact is not None or not self.result.success,
                            'the impact message')
+        self.ticks = session.plant_ticks()
 
     def summary(self) -> dict:
         result, imp, data = self.result, self.data.impact, self.data
@@ -85,7 +94,8 @@ class GolfExperiment(Experiment):
                     'flight_time_s': imp.flight_time,
                 },
             })
-        out['samples'] = {'joint_states': len(data.t), 'controller_status': len(data.status_t)}
+        out['samples'] = {'joint_states': getattr(self, 'ticks', 0),
+                          'controller_status': len(data.status_t)}
         out['phase_times_s'] = data.phase_entries()
         out['paper'] = PAPER
         if self.args.figures:

@@ -21,9 +21,12 @@ import json
 import pathlib
 import sys
 import tempfile
+import time
 from typing import TYPE_CHECKING, Any
 
 from pendulum_common.node_main import make_executor
+from pendulum_common.qos import STATE_QOS
+from pendulum_msgs.msg import PlantStatus
 import rclpy
 from rclpy.action import ActionClient
 from std_msgs.msg import String
@@ -66,6 +69,8 @@ class ExperimentSession:
         Where the node logs go (default: a new temporary directory).
     poll : float
         Longest executor spin between checks of a wait [s].
+    progress_interval : float
+        Shortest time between two redraws of the progress line [s].
 
     Attributes
     ----------
@@ -75,12 +80,15 @@ class ExperimentSession:
         Filled by :meth:`close`.
     recorder_status : dict or None
         The last ``/recorder/status`` (with ``record``).
+    plant_status : pendulum_msgs.msg.PlantStatus or None
+        The last ``/plant/status`` (after :meth:`watch_plant`).
     """
 
     def __init__(self, name: str, nodes: Sequence[NodeSpec], params_path: str | pathlib.Path,
                  clock: str = 'realtime', record: str | pathlib.Path | None = None,
                  timeout: float = 300.0, quiet: bool = False,
-                 log_dir: str | pathlib.Path | None = None, poll: float = 0.05) -> None:
+                 log_dir: str | pathlib.Path | None = None, poll: float = 0.05,
+                 progress_interval: float = 0.1) -> None:
         self.name = name
         self.params_path = pathlib.Path(params_path)
         self.clock = clock
@@ -93,6 +101,9 @@ class ExperimentSession:
         self.processes: list[NodeProcess] = []
         self.exit_codes: dict[str, int | None] = {}
         self.recorder_status: dict | None = None
+        self.plant_status: PlantStatus | None = None
+        self.progress_interval = progress_interval
+        self._progress_next = 0.0
         self._subscriptions = []
         self._context = None
         self._executor = None
@@ -135,7 +146,7 @@ class ExperimentSession:
             if self._context.ok():
                 rclpy.shutdown(context=self._context)
             self._context = None
-        self.progress('')
+        self.progress('', force=True)
         return self.exit_codes
 
     def __enter__(self) -> ExperimentSession:
@@ -161,6 +172,16 @@ class ExperimentSession:
     def service_client(self, srv_type: type, name: str) -> Client:
         """A service client of the session's node (see :meth:`call`)."""
         return self.node.create_client(srv_type, name)
+
+    def watch_plant(self) -> Subscription:
+        """Follow ``/plant/status`` (a few messages a second) into :attr:`plant_status`: the
+        plant's tick count without the state stream's hundreds of messages a second."""
+        return self.subscribe(PlantStatus, '/plant/status',
+                              lambda msg: setattr(self, 'plant_status', msg), STATE_QOS)
+
+    def plant_ticks(self) -> int:
+        """Ticks of the plant (states it published) at its last status; 0 before one."""
+        return int(self.plant_status.ticks) if self.plant_status is not None else 0
 
     def _on_recorder(self, msg: String) -> None:
         try:
@@ -278,17 +299,31 @@ class ExperimentSession:
 
         def done() -> bool:
             if show is not None and last:
-                self.progress(show(last['feedback']))
+                self.progress(lambda: show(last['feedback']))
             return future.done()
 
         self.wait_until(done, what)
         return future.result().result
 
-    def progress(self, text: str) -> None:
-        """Overwrite the progress line on stderr (nothing when quiet)."""
-        if not self.quiet:
-            sys.stderr.write(progress_text(text))
-            sys.stderr.flush()
+    def progress(self, text: str | Callable[[], str], force: bool = False) -> None:
+        """Overwrite the progress line on stderr, at most every :attr:`progress_interval`
+        (nothing when quiet).
+
+        Parameters
+        ----------
+        text : str or callable
+            The line, or ``text() -> str`` (only called when the line is redrawn).
+        force : bool
+            Redraw now, however recent the last one.
+        """
+        if self.quiet:
+            return
+        now = time.monotonic()
+        if not force and now < self._progress_next:
+            return
+        self._progress_next = now + self.progress_interval
+        sys.stderr.write(progress_text(text() if callable(text) else text))
+        sys.stderr.flush()
 
 
 class Experiment:

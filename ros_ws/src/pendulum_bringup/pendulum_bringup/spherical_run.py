@@ -184,14 +184,15 @@ class SphericalExperiment(Experiment):
         self._transition(session, Transition.TRANSITION_ACTIVATE, 'activate')
         data, clock, balance_s = self.data, self.args.clock, self.balance_s
 
-        def balanced() -> bool:
-            t = data.last_time()
-            phase = data.phase_now()
+        def line() -> str:
             with data.lock:
                 x = data.estimate[-1] if data.estimate else (0.0, 0.0)
-            session.progress(f'spherical [{clock}] t={t:6.2f}/{balance_s:.0f} s  '
-                             f'phase={phase:<10} x3={x[0]:+.4f} x4={x[1]:+.4f} rad')
-            return t >= balance_s or phase == 'fallen'
+            return (f'spherical [{clock}] t={data.last_time():6.2f}/{balance_s:.0f} s  '
+                    f'phase={data.phase_now():<10} x3={x[0]:+.4f} x4={x[1]:+.4f} rad')
+
+        def balanced() -> bool:
+            session.progress(line)
+            return data.last_time() >= balance_s or data.phase_now() == 'fallen'
 
         session.wait_until(balanced, 'the balance')
         session.spin_for(10)   # the last status messages
