@@ -74,8 +74,9 @@ def read_streams(bag: str | pathlib.Path) -> dict[str, loop_metrics.Stream]:
 def measure(bag: str | pathlib.Path) -> dict:
     """Both loops' figures over the stack's closed-loop window (see the module docstring)."""
     streams = read_streams(bag)
-    window = loop_metrics.closed_window(streams['stack'].command_receipt)
-    out = {'window_s': (window[1] - window[0]) * 1e-9 if window else 0.0}
+    # No stack command, no closed loop: an empty window for both, not the naive pair's whole run.
+    window = loop_metrics.closed_window(streams['stack'].command_receipt) or (0, -1)
+    out = {'window_s': max(window[1] - window[0], 0) * 1e-9}
     for name, stream in streams.items():
         out[name] = loop_metrics.loop_figures(stream, window, int(PERIOD_S * 1e9))
     return out
@@ -204,8 +205,12 @@ def print_result(res: dict, log: Callable[[str], None] = print) -> None:
         log(f"  {'':<28} {'stack':>12} {'naive pair':>12}")
         for name, get in ROWS:
             log(f"  {name:<28} {get(r['stack']):>12} {get(r['naive']):>12}")
+        if not r['stack']['states']:
+            log('  (!) the stack never closed its loop (no command recorded): see '
+                f"{r['logs']}/experiment.log")
+            continue
         for who in ('stack', 'naive'):
-            if not r[who]['stamps_real']:
+            if r[who]['states'] and not r[who]['stamps_real']:
                 log(f'  (!) {who}: delivery p1 < 0, states received before their stamp: '
                     "the stamps are not times of the recorder's clock")
 

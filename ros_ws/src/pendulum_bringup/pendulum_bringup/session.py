@@ -102,6 +102,7 @@ class ExperimentSession:
         self.exit_codes: dict[str, int | None] = {}
         self.recorder_status: dict | None = None
         self.plant_status: PlantStatus | None = None
+        self._plant_statuses = 0
         self.progress_interval = progress_interval
         self._progress_next = 0.0
         self._subscriptions = []
@@ -176,11 +177,24 @@ class ExperimentSession:
     def watch_plant(self) -> Subscription:
         """Follow ``/plant/status`` (a few messages a second) into :attr:`plant_status`: the
         plant's tick count without the state stream's hundreds of messages a second."""
-        return self.subscribe(PlantStatus, '/plant/status',
-                              lambda msg: setattr(self, 'plant_status', msg), STATE_QOS)
+        return self.subscribe(PlantStatus, '/plant/status', self._on_plant, STATE_QOS)
+
+    def _on_plant(self, msg: PlantStatus) -> None:
+        self.plant_status = msg
+        self._plant_statuses += 1
 
     def plant_ticks(self) -> int:
-        """Ticks of the plant (states it published) at its last status; 0 before one."""
+        """Ticks of the plant (states it published) at its next status from now.
+
+        The next, not the last: a lockstep plant busy with its commands publishes its status
+        late, so the last one can be seconds of plant time old. 0 if none comes before the
+        session's wall time is spent.
+        """
+        seen = self._plant_statuses
+        try:
+            self.wait_until(lambda: self._plant_statuses > seen, 'a plant status')
+        except TimeoutError:
+            pass
         return int(self.plant_status.ticks) if self.plant_status is not None else 0
 
     def _on_recorder(self, msg: String) -> None:
