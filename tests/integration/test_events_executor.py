@@ -224,10 +224,19 @@ def test_exclusive_subscription(spun):
     node, sub, pub, got = _matched_pair(make_node, 'excl')
     taken = ExclusiveSubscription(node, sub)
     waiter = taken.acquire()
-    pub.publish(String(data='mine'))
-    waiter.wait(5_000_000_000)
-    msg = waiter.take()
-    assert msg is not None and msg.data == 'mine' and not got
+    sent = [str(i) for i in range(8)]   # within the keep-last 10 of both ends
+    for data in sent:
+        pub.publish(String(data=data))
+    mine = []
+    while len(mine) < len(sent) and not got:
+        if not any(waiter.wait(30_000_000_000)):
+            break   # nothing more within 30 s: the assertion below says what arrived
+        msg = waiter.take()
+        while msg is not None:
+            mine.append(msg.data)
+            msg = waiter.take()
+    # Every message to the waiter, none to the executor's callback.
+    assert mine == sent and not got
     taken.release()
 
     def published_and_received():
