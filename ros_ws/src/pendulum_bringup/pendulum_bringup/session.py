@@ -1,7 +1,7 @@
 """One experiment session: the node processes, the graph they form, a goal, the summary.
 
 Modelled on nav2_simple_commander's ``BasicNavigator``: one object faces ROS (its own context,
-node and single-threaded executor, spun only from the calling thread) and offers the steps an
+node and executor, spun only from the calling thread with ``spin_once``) and offers the steps an
 experiment is made of, each failing fast with a readable reason: start the node processes with
 the parameter file (:class:`~pendulum_bringup.processes.NodeProcess`, the recorder last), wait
 for what matters in the graph (an action server, a named node's subscription, the recorder's
@@ -24,13 +24,16 @@ import tempfile
 import time
 from typing import TYPE_CHECKING, Any
 
+from pendulum_common.node_main import make_executor
+from pendulum_common.qos import STATE_QOS
+from pendulum_msgs.msg import PlantStatus
 import rclpy
 from rclpy.action import ActionClient
-from rclpy.executors import SingleThreadedExecutor
 from std_msgs.msg import String
 
 from pendulum_bringup.core.session import (
     COMPOSED_STACK,
+    DEFAULT_PLANT_PERIOD_S,
     Deadline,
     NodeSpec,
     progress_text,
@@ -68,6 +71,8 @@ class ExperimentSession:
         Where the node logs go (default: a new temporary directory).
     poll : float
         Longest executor spin between checks of a wait [s].
+    progress_interval : float
+        Shortest time between two redraws of the progress line [s].
 
     Attributes
     ----------
@@ -79,12 +84,17 @@ class ExperimentSession:
         The last ``/recorder/status`` (with ``record``).
     goal_wall_s : float or None
         Wall time from sending the last goal of :meth:`run_goal` to its result [s].
+    goal_ticks : int or None
+        Plant ticks from sending that goal to its result (after :meth:`watch_plant`).
+    plant_status : pendulum_msgs.msg.PlantStatus or None
+        The last ``/plant/status`` (after :meth:`watch_plant`).
     """
 
     def __init__(self, name: str, nodes: Sequence[NodeSpec], params_path: str | pathlib.Path,
                  clock: str = 'realtime', record: str | pathlib.Path | None = None,
                  timeout: float = 300.0, quiet: bool = False,
-                 log_dir: str | pathlib.Path | None = None, poll: float = 0.05) -> None:
+                 log_dir: str | pathlib.Path | None = None, poll: float = 0.05,
+                 progress_interval: float = 0.1) -> None:
         self.name = name
         self.params_path = pathlib.Path(params_path)
         self.clock = clock
@@ -98,6 +108,12 @@ class ExperimentSession:
         self.exit_codes: dict[str, int | None] = {}
         self.recorder_status: dict | None = None
         self.goal_wall_s: float | None = None
+        self.goal_ticks: int | None = None
+        self.plant_status: PlantStatus | None = None
+        self._plant_statuses = 0
+        self._watching_plant = False
+        self.progress_interval = progress_interval
+        self._progress_next = 0.0
         self._subscriptions = []
         self._context = None
         self._executor = None
@@ -112,7 +128,8 @@ class ExperimentSession:
             self._context = rclpy.Context()
             rclpy.init(context=self._context)
             self.node = rclpy.create_node(f'experiment_{self.name}', context=self._context)
-            self._executor = SingleThreadedExecutor(context=self._context)
+            # PENDULUM_EXECUTOR chooses, as for the node processes (pendulum_common.node_main).
+            self._executor, _ = make_executor(context=self._context, program='experiment')
             self._executor.add_node(self.node)
             if self.record is not None:
                 self.node.create_subscription(String, '/recorder/status', self._on_recorder, 10)
@@ -139,7 +156,7 @@ class ExperimentSession:
             if self._context.ok():
                 rclpy.shutdown(context=self._context)
             self._context = None
-        self.progress('')
+        self.progress('', force=True)
         return self.exit_codes
 
     def __enter__(self) -> ExperimentSession:
@@ -165,6 +182,30 @@ class ExperimentSession:
     def service_client(self, srv_type: type, name: str) -> Client:
         """A service client of the session's node (see :meth:`call`)."""
         return self.node.create_client(srv_type, name)
+
+    def watch_plant(self) -> Subscription:
+        """Follow ``/plant/status`` (a few messages a second) into :attr:`plant_status`: the
+        plant's tick count without the state stream's hundreds of messages a second."""
+        self._watching_plant = True
+        return self.subscribe(PlantStatus, '/plant/status', self._on_plant, STATE_QOS)
+
+    def _on_plant(self, msg: PlantStatus) -> None:
+        self.plant_status = msg
+        self._plant_statuses += 1
+
+    def plant_ticks(self) -> int:
+        """Ticks of the plant (states it published) at its next status from now.
+
+        The next, not the last: a lockstep plant busy with its commands publishes its status
+        late, so the last one can be seconds of plant time old. 0 if none comes before the
+        session's wall time is spent.
+        """
+        seen = self._plant_statuses
+        try:
+            self.wait_until(lambda: self._plant_statuses > seen, 'a plant status')
+        except TimeoutError:
+            pass
+        return int(self.plant_status.ticks) if self.plant_status is not None else 0
 
     def _on_recorder(self, msg: String) -> None:
         try:
@@ -272,6 +313,7 @@ class ExperimentSession:
             If the goal is rejected.
         """
         last = {}
+        start_ticks = self.plant_ticks() if self._watching_plant else None
         start = time.monotonic()
         send = client.send_goal_async(goal, feedback_callback=lambda f: last.update(
             feedback=f.feedback))
@@ -283,25 +325,41 @@ class ExperimentSession:
 
         def done() -> bool:
             if show is not None and last:
-                self.progress(show(last['feedback']))
+                self.progress(lambda: show(last['feedback']))
             return future.done()
 
         self.wait_until(done, what)
         self.goal_wall_s = time.monotonic() - start
+        if start_ticks is not None:
+            self.goal_ticks = self.plant_ticks() - start_ticks
         return future.result().result
 
-    def progress(self, text: str) -> None:
-        """Overwrite the progress line on stderr (nothing when quiet)."""
-        if not self.quiet:
-            sys.stderr.write(progress_text(text))
-            sys.stderr.flush()
+    def progress(self, text: str | Callable[[], str], force: bool = False) -> None:
+        """Overwrite the progress line on stderr, at most every :attr:`progress_interval`
+        (nothing when quiet).
+
+        Parameters
+        ----------
+        text : str or callable
+            The line, or ``text() -> str`` (only called when the line is redrawn).
+        force : bool
+            Redraw now, however recent the last one.
+        """
+        if self.quiet:
+            return
+        now = time.monotonic()
+        if not force and now < self._progress_next:
+            return
+        self._progress_next = now + self.progress_interval
+        sys.stderr.write(progress_text(text() if callable(text) else text))
+        sys.stderr.flush()
 
 
 class Experiment:
     """What one experiment is: its nodes, what it watches, how it is driven, what it reports.
 
     Subclasses set :attr:`name` and :attr:`nodes` and implement :meth:`attach`, :meth:`drive`
-    and :meth:`summary`; :meth:`figures`, :meth:`node_specs` and :meth:`simulated_time` are
+    and :meth:`summary`; :meth:`figures` and :meth:`node_specs` are
     optional. Composed (``args.composition``, see
     :func:`pendulum_bringup.core.session.composition`) the plant and controller of
     :attr:`nodes` run as one process, :data:`~pendulum_bringup.core.session.COMPOSED_STACK`.
@@ -341,9 +399,10 @@ class Experiment:
         else:
             session.wait_for_subscribers('/joint_states', ['controller'])
 
-    def simulated_time(self) -> float | None:
-        """Plant time the run covered [s], for the summary's timing (None: not known)."""
-        return None
+    def plant_period(self) -> float:
+        """The plant's control period in the parameter file [s] (its default without one)."""
+        plant = self.params.get('plant', {}).get('ros__parameters', {})
+        return float(plant.get('period', DEFAULT_PLANT_PERIOD_S))
 
     def attach(self, session: ExperimentSession) -> None:
         """Create the subscriptions and clients on the session's node."""
@@ -377,7 +436,8 @@ def run_experiment(experiment: Experiment, params_path: str | pathlib.Path) -> d
         experiment.drive(session)
     # The goal's wall time against the plant time it covered: what the stack runs at, without
     # the start-up (processes, discovery).
-    simulated, wall = experiment.simulated_time(), session.goal_wall_s
+    wall, ticks = session.goal_wall_s, session.goal_ticks
+    simulated = None if ticks is None else round(ticks * experiment.plant_period(), 6)
     timing = {'goal_wall_s': None if wall is None else round(wall, 3), 'simulated_s': simulated,
               'real_time_factor': round(simulated / wall, 3) if simulated and wall else None}
     summary = {'experiment': experiment.name, 'clock_mode': args.clock,

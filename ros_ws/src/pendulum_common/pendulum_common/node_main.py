@@ -6,15 +6,27 @@ stderr; a failure of the node's own work (a recording that cannot be written) wi
 SIGINT and SIGTERM end it cleanly with status 0. A node on its way out first waits, for
 at most :data:`FLUSH_TIMEOUT_S`, until every reliable reader has acknowledged what its
 publishers sent (:func:`flush_publishers`).
+
+The executor: ``PENDULUM_EXECUTOR=events`` asks for rclpy's EventsExecutor
+(``rclpy.experimental``), ``single`` for the SingleThreadedExecutor; unset, a node gets
+:data:`DEFAULT_EXECUTOR`. An environment variable, as ``RMW_IMPLEMENTATION`` chooses the
+middleware: it is machinery, not behaviour, it must be known before the node exists (the
+executor is built first, see :func:`run_node`) and the processes an orchestrator starts inherit
+it. A node that takes messages past its executor (``pendulum_common.exclusive``,
+``pendulum_common.rt_wait.InlineTaker``) says so with ``events_refused`` and keeps the
+SingleThreadedExecutor; so does every node when this rclpy has no EventsExecutor, or refuses to
+build one. Each fallback is one warning line on stderr.
 """
 
 from collections.abc import Callable, Sequence
+import os
 import signal
 import sys
 import threading
 import time
 
 import rclpy
+from rclpy.context import Context
 from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
@@ -64,6 +76,69 @@ def _nodes(made):
     return tuple(made) if isinstance(made, Sequence) else (made,)
 
 
+EXECUTOR_ENV = 'PENDULUM_EXECUTOR'
+EXECUTORS = ('single', 'events')
+DEFAULT_EXECUTOR = 'single'
+
+
+def executor_kind(environ: dict[str, str] | None = None) -> str:
+    """The executor asked for by ``PENDULUM_EXECUTOR`` (:data:`DEFAULT_EXECUTOR` if unset).
+
+    Raises
+    ------
+    ValueError
+        An unknown name.
+    """
+    value = (os.environ if environ is None else environ).get(EXECUTOR_ENV, '').strip().lower()
+    if not value:
+        return DEFAULT_EXECUTOR
+    if value not in EXECUTORS:
+        raise ValueError(f'{EXECUTOR_ENV}={value!r}: expected one of {", ".join(EXECUTORS)}')
+    return value
+
+
+def make_executor(kind: str | None = None, context: Context | None = None,
+                  program: str = 'node', events_refused: str | None = None
+                  ) -> tuple[Executor, str]:
+    """The executor of ``kind`` (default: :func:`executor_kind`), or the fallback.
+
+    Parameters
+    ----------
+    kind : str, optional
+        ``events`` or ``single``.
+    context : rclpy.context.Context, optional
+        The context (default: the global one).
+    program : str
+        Name in the warning line.
+    events_refused : str, optional
+        Why this node cannot run on the EventsExecutor; it then gets the SingleThreadedExecutor.
+
+    Returns
+    -------
+    (Executor, str)
+        The executor and the kind it is (``single`` after a fallback).
+    """
+    kind = executor_kind() if kind is None else kind
+    if kind == 'events':
+        reason = events_refused
+        if reason is None:
+            try:
+                from rclpy.experimental import EventsExecutor
+                return EventsExecutor(context=context), 'events'
+            except ImportError:
+                reason = 'this rclpy has no rclpy.experimental.EventsExecutor'
+            except Exception as exc:  # noqa: BLE001 - any refusal of the C++ executor
+                reason = f'the EventsExecutor was refused: {_one_line(exc)}'
+        print(f'{program}: warning: {reason}; using the SingleThreadedExecutor',
+              file=sys.stderr)
+    return SingleThreadedExecutor(context=context), 'single'
+
+
+def _one_line(exc):
+    text = str(exc).strip().splitlines()
+    return text[0] if text else type(exc).__name__
+
+
 def _one_line(exc):
     text = str(exc).strip().splitlines()
     return text[0] if text else type(exc).__name__
@@ -74,7 +149,8 @@ def run_node(program: str, make_node: Callable[[], Node | Sequence[Node]],
              start: Callable[[Node], None] | None = None,
              spin: Callable[[Executor, Node], None] | None = None,
              close: Callable[[Node, int], int] | None = None,
-             failures: tuple[type[BaseException], ...] = ()) -> int:
+             failures: tuple[type[BaseException], ...] = (),
+             events_refused: str | None = None) -> int:
     """Initialise rclpy, build the node, optionally ``start(node)``, spin until shutdown.
 
     Parameters
@@ -102,6 +178,8 @@ def run_node(program: str, make_node: Callable[[], Node | Sequence[Node]],
         recorder closes its file and reports what it wrote; a plant stops its loop).
     failures : tuple of exception types
         Run-time failures of the node's own work: one line on stderr, exit status 1.
+    events_refused : str, optional
+        Why the node cannot run on the EventsExecutor (see :func:`make_executor`).
 
     Returns
     -------
@@ -110,6 +188,11 @@ def run_node(program: str, make_node: Callable[[], Node | Sequence[Node]],
     """
     stop = threading.Event()
     own_signals = spin is None
+    try:
+        kind = executor_kind()
+    except ValueError as exc:
+        print(f'{program}: error: {exc}', file=sys.stderr)
+        return 2
     try:
         if own_signals:
             rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
@@ -125,7 +208,7 @@ def run_node(program: str, make_node: Callable[[], Node | Sequence[Node]],
     # The executor exists before the node announces itself: a signal that shuts the context
     # down while an executor is being built leaves a half-made executor behind, whose
     # finaliser prints a traceback.
-    executor = SingleThreadedExecutor()
+    executor, _ = make_executor(kind, program=program, events_refused=events_refused)
     try:
         node = make_node()
         if start is not None:

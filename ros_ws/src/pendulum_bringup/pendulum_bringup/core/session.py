@@ -43,6 +43,9 @@ class NodeSpec(NamedTuple):
 
 # The nodes of the golf and double experiments: the plant (its clock mode from the command line)
 # and the controller.
+# The plant's period without one in the parameter file (pendulum_sim's plant default) [s].
+DEFAULT_PLANT_PERIOD_S = 0.0015
+
 PLANT_AND_CONTROLLER = (
     NodeSpec('plant', 'pendulum_sim', 'plant', ('-p', 'clock_mode:={clock}')),
     NodeSpec('controller', 'pendulum_control', 'controller'),
