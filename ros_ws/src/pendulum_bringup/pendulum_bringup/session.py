@@ -85,7 +85,11 @@ class ExperimentSession:
     goal_wall_s : float or None
         Wall time from sending the last goal of :meth:`run_goal` to its result [s].
     goal_ticks : int or None
-        Plant ticks from sending that goal to its result (after :meth:`watch_plant`).
+        Plant ticks over that goal (after :meth:`watch_plant`): from the plant status just
+        before it was sent to the first one after its result.
+    goal_ticks_wall_s : float or None
+        Wall time between the arrivals of those two statuses [s]: the span ``goal_ticks``
+        was counted over.
     plant_status : pendulum_msgs.msg.PlantStatus or None
         The last ``/plant/status`` (after :meth:`watch_plant`).
     """
@@ -109,6 +113,8 @@ class ExperimentSession:
         self.recorder_status: dict | None = None
         self.goal_wall_s: float | None = None
         self.goal_ticks: int | None = None
+        self.goal_ticks_wall_s: float | None = None
+        self._plant_status_at = 0.0
         self.plant_status: PlantStatus | None = None
         self._plant_statuses = 0
         self._watching_plant = False
@@ -190,6 +196,7 @@ class ExperimentSession:
         return self.subscribe(PlantStatus, '/plant/status', self._on_plant, STATE_QOS)
 
     def _on_plant(self, msg: PlantStatus) -> None:
+        self._plant_status_at = time.monotonic()
         self.plant_status = msg
         self._plant_statuses += 1
 
@@ -313,7 +320,8 @@ class ExperimentSession:
             If the goal is rejected.
         """
         last = {}
-        start_ticks = self.plant_ticks() if self._watching_plant else None
+        if self._watching_plant:
+            start_ticks, start_at = self.plant_ticks(), self._plant_status_at
         start = time.monotonic()
         send = client.send_goal_async(goal, feedback_callback=lambda f: last.update(
             feedback=f.feedback))
@@ -330,8 +338,9 @@ class ExperimentSession:
 
         self.wait_until(done, what)
         self.goal_wall_s = time.monotonic() - start
-        if start_ticks is not None:
+        if self._watching_plant:
             self.goal_ticks = self.plant_ticks() - start_ticks
+            self.goal_ticks_wall_s = self._plant_status_at - start_at
         return future.result().result
 
     def progress(self, text: str | Callable[[], str], force: bool = False) -> None:
@@ -434,12 +443,15 @@ def run_experiment(experiment: Experiment, params_path: str | pathlib.Path) -> d
     with session:
         experiment.attach(session)
         experiment.drive(session)
-    # The goal's wall time against the plant time it covered: what the stack runs at, without
-    # the start-up (processes, discovery).
-    wall, ticks = session.goal_wall_s, session.goal_ticks
+    # What the stack runs at, without the start-up (processes, discovery): the plant's ticks
+    # against the wall time they were counted over, both taken from the plant statuses around
+    # the goal (so the wait for the last one counts on both sides).
+    wall, ticks, span = session.goal_wall_s, session.goal_ticks, session.goal_ticks_wall_s
     simulated = None if ticks is None else round(ticks * experiment.plant_period(), 6)
-    timing = {'goal_wall_s': None if wall is None else round(wall, 3), 'simulated_s': simulated,
-              'real_time_factor': round(simulated / wall, 3) if simulated and wall else None}
+    timing = {'goal_wall_s': None if wall is None else round(wall, 3),
+              'simulated_s': simulated,
+              'simulated_over_wall_s': None if span is None else round(span, 3),
+              'real_time_factor': round(simulated / span, 3) if simulated and span else None}
     summary = {'experiment': experiment.name, 'clock_mode': args.clock,
                'composition': getattr(args, 'composition', 'distributed'),
                **experiment.summary(), 'timing': timing,

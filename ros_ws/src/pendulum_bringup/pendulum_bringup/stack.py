@@ -25,6 +25,13 @@ from pendulum_control.controller_node import ControllerNode
 from pendulum_sim.plant_node import PlantNode, autostart
 from rclpy.parameter import Parameter
 
+# The interpreter's GIL switch interval in the stack [s] (CPython's default: 5 ms). Composed in
+# lockstep the plant's loop thread computes without pause; the executor's thread (actions,
+# statuses) needs the GIL for many short turns and waits up to the whole interval for each, so
+# with the default a swing's result reached the orchestrator 1-4 s late, 10-24 s of plant time
+# after it was due (docs/benchmarks.md); at 0.5 ms within a status period.
+GIL_SWITCH_INTERVAL_S = 0.0005
+
 
 def make_stack() -> tuple[PlantNode, ControllerNode]:
     """The plant and the controller, composed: ``(plant, controller)``, unconfigured.
@@ -58,6 +65,7 @@ def _stop(nodes: tuple[PlantNode, ControllerNode], code: int) -> int:
 
 def main(args: list[str] | None = None) -> int:
     """Entry point of ``ros2 run pendulum_bringup stack``."""
+    sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
     # The plant is destroyed before the controller it calls.
     return run_node('stack', make_stack, args, start=_start, close=_stop)
 
