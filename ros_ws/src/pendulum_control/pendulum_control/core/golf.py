@@ -468,7 +468,10 @@ class GolfSwing:
             Motor torque [N m], ``|u| <= max_effort``.
         """
         cfg = self.config
-        x = np.asarray(x, dtype=float)
+        # Plain floats: every law below is scalar, and numpy scalars cost several times more
+        # per operation than floats (the same IEEE operations, so the same results).
+        x0, x1, x2, x3 = x
+        x = (float(x0), float(x1), float(x2), float(x3))
         self._x = x
         self._unwrap_theta1(float(x[1]))
         E = furuta.pendulum_energy(x, self.model)
@@ -553,13 +556,30 @@ class GolfSwing:
             ``rho`` (normalised energy error, base error, base rate error of the current law),
             ``sigma`` (switching function), ``head_speed`` [m/s], ``effort`` [N m].
         """
-        x = self._x
+        return self.status_of(self.status_record())
+
+    def status_record(self) -> tuple:
+        """What :meth:`status` is computed from, as it stands now.
+
+        Cheap enough to keep after every step (an offline run's log); :meth:`status_of` turns
+        it into the status later. The state in it is never changed in place by the machine.
+
+        Returns
+        -------
+        tuple
+            ``(phase, x, energy_reference, rho, sigma, effort)``.
+        """
+        return (self.phase, self._x, self._E_target, self._rho, self._sigma, self._effort)
+
+    def status_of(self, record: tuple) -> dict:
+        """The :meth:`status` dict of a :meth:`status_record` of this machine."""
+        phase, x, E_target, rho, sigma, effort = record
         return {
-            'phase': self.phase,
+            'phase': phase,
             'energy': float('nan') if x is None else furuta.pendulum_energy(x, self.model),
-            'energy_reference': float(self._E_target),
-            'rho': tuple(float(r) for r in self._rho),
-            'sigma': float(self._sigma),
+            'energy_reference': float(E_target),
+            'rho': tuple(float(r) for r in rho),
+            'sigma': float(sigma),
             'head_speed': float('nan') if x is None else furuta.head_speed(x, self.model),
-            'effort': self._effort,
+            'effort': effort,
         }

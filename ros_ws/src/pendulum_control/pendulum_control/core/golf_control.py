@@ -146,7 +146,11 @@ class GolfController:
         self.last_t = t
         if self.broken:
             return self._last
-        kind, broken = self.continuity.classify(t, position, velocity)
+        # Floats once, for the stream check and the law: arithmetic on numpy scalars (what
+        # indexing a reading's arrays gives) costs several times more and gives the same result.
+        q = (float(position[0]), float(position[1]))
+        dq = (float(velocity[0]), float(velocity[1]))
+        kind, broken = self.continuity.classify(t, q, dq)
         if broken:
             self.broken = broken
             self.abort(f'plant state stream broken: {broken}', t)
@@ -160,7 +164,7 @@ class GolfController:
             self.t0 = t
             self.swing.start(0.0)
         ts = t - self.t0
-        effort = self.swing.step(ts, (position[0], position[1], velocity[0], velocity[1]))
+        effort = self.swing.step(ts, (q[0], q[1], dq[0], dq[1]))
         if not math.isfinite(effort):
             self.swing.abort(ts, 'non-finite effort')
             effort = 0.0

@@ -10,7 +10,7 @@ machine learns of it before it answers the next reading, as in a lockstep ROS ru
 find no ball.
 """
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -40,8 +40,9 @@ class GolfRun:
         Torque commanded at ``t`` (after plant saturation) [N m].
     phase : list of str
         Machine phase when ``u[k]`` was computed.
-    status : list of dict
-        ``GolfSwing.status()`` after each step.
+    status : sequence of dict
+        ``GolfSwing.status()`` after each step (each dict built when it is read:
+        :class:`StatusLog`).
     passages : list of tuple
         Every bottom passage ``(t, base error to the ball [rad], phase)``, ``t`` the end of the
         period in which the head passed.
@@ -61,7 +62,7 @@ class GolfRun:
     x: np.ndarray
     u: np.ndarray
     phase: list
-    status: list
+    status: Sequence[dict]
     passages: list = field(default_factory=list)
     impact_time: float | None = None
     impact_pre: np.ndarray | None = None
@@ -78,6 +79,33 @@ class GolfRun:
     def phase_entry(self, name: str) -> float | None:
         """Time the machine entered phase ``name`` (None if never)."""
         return self.machine.phase_times.get(name)
+
+
+class StatusLog(Sequence):
+    """The machine's status after every step, built from its status records when read.
+
+    Building a status dict per tick (the energy, the head speed) costs about as much as a step
+    of the law; an offline run keeps the records (:meth:`GolfSwing.status_record`) instead.
+
+    Parameters
+    ----------
+    swing : GolfSwing
+        The machine that made the records.
+    records : list of tuple
+        Its :meth:`GolfSwing.status_record` after each step.
+    """
+
+    def __init__(self, swing: GolfSwing, records: list[tuple]) -> None:
+        self.swing = swing
+        self.records = records
+
+    def __len__(self) -> int:
+        return len(self.records)
+
+    def __getitem__(self, index):
+        if isinstance(index, slice):
+            return [self.swing.status_of(r) for r in self.records[index]]
+        return self.swing.status_of(self.records[index])
 
 
 class PassageLog:
@@ -162,13 +190,14 @@ def simulate_golf(model: furuta.FurutaParams, config: GolfConfig, dt: float = 0.
         xs.append(plant.x.copy())
         us.append(min(max(answer.effort[0], -u_max), u_max))
         phases.append(swing.phase)
-        stats.append(swing.status())
+        stats.append(swing.status_record())
         return False
 
     loop = run_closed_loop(hw, controller, (passages, ball), max_ticks=int(round(t_max / dt)),
                            on_tick=record)
     run = GolfRun(t=np.asarray(ts), x=np.asarray(xs), u=np.asarray(us), phase=phases,
-                  status=stats, passages=passages.passages, machine=swing, loop=loop)
+                  status=StatusLog(swing, stats), passages=passages.passages, machine=swing,
+                  loop=loop)
     if ball.impact is not None:
         run.impact_time = ball.impact.t
         run.impact_pre = np.asarray(ball.impact.pre_state)

@@ -24,6 +24,7 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 import heapq
 import itertools
+import math
 from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
@@ -177,7 +178,7 @@ def run_closed_loop(plant: SimulatedPlant, controller: ControllerCore,
         answer = controller.answer(t, reading.position, reading.velocity)
         if trace is not None and tick % record_every == 0:
             trace.t.append(t)
-            trace.x.append(np.array(plant.x, dtype=float))
+            trace.x.append(plant.x.copy())
             trace.effort.append(answer.effort)
         if on_tick is not None and on_tick(tick, reading, answer, plant):
             stop = 'observer'
@@ -189,9 +190,10 @@ def run_closed_loop(plant: SimulatedPlant, controller: ControllerCore,
             stop = 'finished'
             break
         plant.write(answer.effort)
-        previous = (plant.t, np.array(plant.x, dtype=float))
+        previous = (plant.t, plant.x.copy())
         plant.advance()
-        if not np.all(np.isfinite(plant.x)):
+        # Python's isfinite on the few entries: np.all(np.isfinite()) costs microseconds.
+        if not all(map(math.isfinite, plant.x.tolist())):
             stop = 'diverged'
             break
     return LoopResult(ticks=tick + 1, t=t, stop=stop, last=answer,

@@ -92,7 +92,8 @@ def validate_effort(effort: ArrayLike, n_inputs: int) -> np.ndarray:
     if arr.ndim != 1 or arr.size != n_inputs:
         raise ValueError(f'effort must have {n_inputs} entr{"y" if n_inputs == 1 else "ies"}, '
                          f'got {arr.size}')
-    if not np.all(np.isfinite(arr)):
+    # Python's isfinite on the few entries: np.all(np.isfinite()) costs microseconds per call.
+    if not all(map(math.isfinite, arr.tolist())):
         raise ValueError('effort contains a non-finite value')
     return arr
 
@@ -198,19 +199,22 @@ class SimulatedPlant(HardwareInterface):
         return self._reading
 
     def write(self, effort: ArrayLike) -> np.ndarray:
-        u = validate_effort(effort, self.n_inputs)
-        u = np.clip(u, -self.max_effort, self.max_effort)
+        # The command is kept as a tuple of floats: the plant only reads it back entry by
+        # entry, and the clip on floats is np.clip's result without its per-call cost.
+        m = self.max_effort
+        u = tuple(min(max(v, -m), m) for v in validate_effort(effort, self.n_inputs).tolist())
         if (self.imperfections.command_drop_probability > 0.0
                 and self._rng.random() < self.imperfections.command_drop_probability):
             self.dropped += 1
-            return self._commanded.copy()
+            return np.array(self._commanded)
         self._commanded = u
-        return u.copy()
+        return np.array(u)
 
     def stop(self) -> None:
-        self._commanded = np.zeros(self.n_inputs)
+        zero = (0.0,) * self.n_inputs
+        self._commanded = zero
         self._pipeline.clear()
-        self._pipeline.extend(np.zeros(self.n_inputs) for _ in range(self._delay_ticks))
+        self._pipeline.extend(zero for _ in range(self._delay_ticks))
 
     def reset(self, position: ArrayLike | None = None, velocity: ArrayLike | None = None) -> None:
         x = np.asarray(self.model.default_initial_state(), dtype=float).copy()
@@ -224,7 +228,7 @@ class SimulatedPlant(HardwareInterface):
         self.dropped = 0
         self._pipeline = deque()
         self.stop()
-        self._applied = np.zeros(self.n_inputs)
+        self._applied = (0.0,) * self.n_inputs
         self._last_measured = None
         self._reading = self._measure()
 
@@ -238,11 +242,12 @@ class SimulatedPlant(HardwareInterface):
         if self._scalar is not None:
             # The rotary pendulum in closed-form floats (equal to furuta.dynamics, see
             # test_batch.py): numpy's per-call overhead dominates a 4-element state.
-            x = np.array(furuta_rk4_scalar(x.tolist(), float(self._applied[0]), h, self.params,
+            x = np.array(furuta_rk4_scalar(x.tolist(), self._applied[0], h, self.params,
                                            self.substeps, self._scalar))
         else:
+            u = np.array(self._applied)
             for _ in range(self.substeps):
-                x = rk4_step(self.model.dynamics, self.t, x, self._applied, h, self.params)
+                x = rk4_step(self.model.dynamics, self.t, x, u, h, self.params)
         self.x = x
         self.ticks += 1
         self.t = self.ticks * self.period  # integer ticks: no drift of plant time
@@ -257,9 +262,10 @@ class SimulatedPlant(HardwareInterface):
     @property
     def applied_effort(self) -> np.ndarray:
         """Effort on every joint in the last step [N m] (zeros on passive joints)."""
-        effort = np.zeros(self._n)
-        effort[list(self.actuated)] = self._applied
-        return effort
+        effort = [0.0] * self._n
+        for joint, value in zip(self.actuated, self._applied, strict=True):
+            effort[joint] = value
+        return np.array(effort)
 
     def _measure(self):
         imp = self.imperfections
@@ -270,7 +276,8 @@ class SimulatedPlant(HardwareInterface):
             q = np.round(q / step) * step
             if self._last_measured is not None:
                 dq = (q - self._last_measured) / self.period
-        self._last_measured = q.copy()
+            # Only the encoder's difference reads it back.
+            self._last_measured = q.copy()
         if imp.position_noise_std:
             q = q + self._rng.normal(0.0, imp.position_noise_std, self._n)
         if imp.velocity_noise_std:
