@@ -1,8 +1,9 @@
 """A node on its way out waits until its readers have what it published.
 
 A recorder process (a reliable, keep-all reader) is stopped while the test's node publishes:
-:func:`pendulum_common.node_main.flush_publishers` says which topic is not acknowledged; let go, the recorder catches up, the flush
-returns nothing left behind, and the recording has every message.
+:func:`pendulum_common.node_main.flush_publishers` says which topic is not acknowledged; let go,
+the recorder catches up, the flush returns nothing left behind, and the recording has every
+message.
 """
 
 import json
