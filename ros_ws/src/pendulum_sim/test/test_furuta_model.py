@@ -154,3 +154,14 @@ def test_from_dict_round_trip():
     assert furuta.FurutaParams.from_dict(p.to_dict()) == p
     assert p.n_inputs == 1
     assert furuta.PARAMETER_SETS['table2'] == furuta.FurutaParams()
+
+
+@pytest.mark.parametrize('variant', furuta.VARIANTS)
+def test_float_terms_are_the_arrays_numbers(variant):
+    # Bit for bit, not approximately: the controller's torque is built from the float forms.
+    p = furuta.FurutaParams(variant=variant)
+    rng = np.random.default_rng(3)
+    for x in rng.uniform([-7, -7, -20, -40], [7, 7, 20, 40], (500, 4)):
+        m = furuta.mass_matrix(x[:2], p)
+        assert furuta.mass_terms(float(x[1]), p) == (m[0, 0], m[0, 1], m[1, 1])
+        assert furuta.bias_terms(*x[1:].tolist(), p) == tuple(furuta.bias(x[:2], x[2:], p))

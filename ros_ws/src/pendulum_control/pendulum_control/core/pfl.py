@@ -32,11 +32,12 @@ def pfl_torque(x: ArrayLike, f: float, p: furuta.FurutaParams) -> float:
     -------
     float
     """
-    x = np.asarray(x, dtype=float)
-    M = furuta.mass_matrix(x[:2], p)
-    b = furuta.bias(x[:2], x[2:], p)
-    r = M[0, 1] / M[1, 1]
-    return float((M[0, 0] - r * M[1, 0]) * f - r * b[1] + b[0])
+    # The entries as floats: the same numbers as mass_matrix and bias, without building
+    # 2x2 arrays every control period.
+    m11, m12, m22 = furuta.mass_terms(x[1], p)
+    b0, b1 = furuta.bias_terms(x[1], x[2], x[3], p)
+    r = m12 / m22
+    return float((m11 - r * m12) * f - r * b1 + b0)
 
 
 def pendulum_acceleration(x: ArrayLike, f: float, p: furuta.FurutaParams) -> float:

@@ -101,11 +101,17 @@ def mass_matrix(q: ArrayLike, p: FurutaParams) -> np.ndarray:
     -------
     ndarray, shape (2, 2)
     """
-    s1, c1 = math.sin(q[1]), math.cos(q[1])
+    m11, m12, m22 = mass_terms(q[1], p)
+    return np.array([[m11, m12], [m12, m22]])
+
+
+def mass_terms(theta1: float, p: FurutaParams) -> tuple[float, float, float]:
+    """The entries ``(M11, M12, M22)`` of :func:`mass_matrix` at pendulum angle ``theta1``."""
+    s1, c1 = math.sin(theta1), math.cos(theta1)
     m11 = p.J0 + p.m1 * (p.L0**2 + p.l1**2 * s1 * s1)
     m12 = p.m1 * p.L0 * p.l1 * c1
     m22 = p.J1 + p.m1 * p.l1**2
-    return np.array([[m11, m12], [m12, m22]])
+    return m11, m12, m22
 
 
 def coriolis_matrix(q: ArrayLike, dq: ArrayLike, p: FurutaParams) -> np.ndarray:
@@ -152,6 +158,22 @@ def bias(q: ArrayLike, dq: ArrayLike, p: FurutaParams) -> np.ndarray:
     """All non-inertial torques ``C dq + D dq + G`` [N m]."""
     dq = np.asarray(dq, dtype=float)
     return coriolis_matrix(q, dq, p) @ dq + friction(dq, p) + gravity(q, p)
+
+
+def bias_terms(theta1: float, dtheta0: float, dtheta1: float,
+               p: FurutaParams) -> tuple[float, float]:
+    """:func:`bias` as two floats, the same numbers.
+
+    The Coriolis product stays numpy's matrix product: with a BLAS that fuses multiply-adds
+    it rounds differently from a product written out in floats, and the controller's torque
+    must not depend on which of the two computed it.
+    """
+    dq = np.array((dtheta0, dtheta1))
+    c0, c1 = (coriolis_matrix((0.0, theta1), dq, p) @ dq).tolist()
+    # The sums of bias(): Coriolis + friction + gravity, in that order (0.0: no gravity on
+    # the base joint).
+    return (c0 + p.d0 * dtheta0 + 0.0,
+            c1 + p.d1 * dtheta1 + -p.m1 * p.l1 * p.g * math.sin(theta1))
 
 
 def dynamics(t: float, x: ArrayLike, u: ArrayLike, p: FurutaParams) -> np.ndarray:
