@@ -72,7 +72,7 @@ def furuta_rk4_scalar(x: Sequence[float], u: float, dt: float, p: Any, steps: in
     if k is None:
         k = coefficients(p)
     f = furuta_rhs_scalar
-    x0, x1, x2, x3 = (float(v) for v in x)
+    x0, x1, x2, x3 = map(float, x)
     h2 = 0.5 * dt
     h6 = dt / 6.0
     for _ in range(steps):
