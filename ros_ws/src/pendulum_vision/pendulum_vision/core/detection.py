@@ -16,10 +16,15 @@ Pipeline (OpenCV throughout):
    centre comes instead from a RANSAC circle fit to the blob's outline, whose occluded edge is an
    outlier to the circle through the visible rim.
 
+:class:`MarkerTracker` runs the same pipeline on a region of interest around the previous
+detection and searches the whole frame only to acquire or re-acquire the marker; its results are
+those of :func:`detect_marker` on the whole frame (see the class).
+
 Nothing here imports rclpy.
 """
 
 from dataclasses import dataclass
+import math
 
 import cv2
 import numpy as np
@@ -126,9 +131,7 @@ def detect_marker(image: np.ndarray, config: DetectorConfig | None = None) -> De
     Detection
     """
     cfg = config or DetectorConfig()
-    img = np.asarray(image)
-    if img.ndim != 2 or img.dtype != np.uint8:
-        raise ValueError(f'expected a mono8 image (H, W) uint8, got {img.dtype} {img.shape}')
+    img = _mono8(image)
     if cfg.threshold == 0:
         med = float(np.median(img[::4, ::4]))  # a sparse sample is plenty for the background
         peak = float(cv2.GaussianBlur(img, (3, 3), 0).max())  # ignore single-pixel noise
@@ -136,7 +139,30 @@ def detect_marker(image: np.ndarray, config: DetectorConfig | None = None) -> De
             return _not_found('no blob (low contrast)')
         thr, mask = cv2.threshold(img, int(round(0.5 * (med + peak))) - 1, 255, cv2.THRESH_BINARY)
     else:
-        thr, mask = cv2.threshold(img, int(cfg.threshold) - 1, 255, cv2.THRESH_BINARY)
+        thr, mask = _fixed_threshold(img, cfg)
+    return _detect_in(img, mask, thr, cfg)
+
+
+def _mono8(image):
+    img = np.asarray(image)
+    if img.ndim != 2 or img.dtype != np.uint8:
+        raise ValueError(f'expected a mono8 image (H, W) uint8, got {img.dtype} {img.shape}')
+    return img
+
+
+def _fixed_threshold(img, cfg):
+    return cv2.threshold(img, int(cfg.threshold) - 1, 255, cv2.THRESH_BINARY)
+
+
+def _detect_in(img, mask, thr, cfg, origin=(0, 0), frame=None):
+    """Steps 2-5 of the pipeline on ``img`` and its thresholded ``mask``.
+
+    ``img`` may be a region of a frame of shape ``frame`` whose corner is at ``origin``
+    (u, v) [px]: coordinates are then reported in the frame, and a marker whose working window
+    (its bounding box plus 8 px) the region cuts where the frame does not is refused, since
+    the window on the whole frame would hold pixels the region does not.
+    """
+    ou, ov = origin
     n, labels, stats, cents = cv2.connectedComponentsWithStats(mask, connectivity=8)
     areas = stats[1:, cv2.CC_STAT_AREA]
     keep = np.flatnonzero(areas >= cfg.min_area) + 1
@@ -153,7 +179,10 @@ def detect_marker(image: np.ndarray, config: DetectorConfig | None = None) -> De
         rivals = keep[1:][stats[keep[1:], cv2.CC_STAT_AREA] >= cfg.ambiguity_ratio
                           * stats[keep[0], cv2.CC_STAT_AREA]]
         for k in rivals:
-            pts = np.vstack([_outline(*_crop(labels == g, stats[g])) for g in (*group, k)])
+            # In frame coordinates: the float32 circle of a region's coordinates could round
+            # differently from the frame's.
+            pts = np.vstack([_outline(*_crop(labels == g, stats[g], origin))
+                             for g in (*group, k)])
             pts = pts.astype(np.float32)
             (_, _), rad = cv2.minEnclosingCircle(pts)
             if rad <= cfg.merge_radius:
@@ -161,10 +190,16 @@ def detect_marker(image: np.ndarray, config: DetectorConfig | None = None) -> De
             else:
                 return _not_found('ambiguous: several blobs', keep.size)
     # Work in a window around the marker: whole-frame array passes would dominate the time.
-    x0 = max(min(stats[g, cv2.CC_STAT_LEFT] for g in group) - 8, 0)
-    y0 = max(min(stats[g, cv2.CC_STAT_TOP] for g in group) - 8, 0)
+    x0 = min(stats[g, cv2.CC_STAT_LEFT] for g in group) - 8
+    y0 = min(stats[g, cv2.CC_STAT_TOP] for g in group) - 8
     x1 = max(stats[g, cv2.CC_STAT_LEFT] + stats[g, cv2.CC_STAT_WIDTH] for g in group) + 8
     y1 = max(stats[g, cv2.CC_STAT_TOP] + stats[g, cv2.CC_STAT_HEIGHT] for g in group) + 8
+    if frame is not None:
+        h, w = mask.shape
+        if ((x0 < 0 < ou) or (y0 < 0 < ov) or (x1 > w and ou + w < frame[1])
+                or (y1 > h and ov + h < frame[0])):
+            return _not_found('marker at the border of the region', keep.size)
+    x0, y0 = max(x0, 0), max(y0, 0)
     win = labels[y0:y1, x0:x1]
     img = img[y0:y1, x0:x1]
     blob = np.isin(win, group) if len(group) > 1 else win == group[0]
@@ -181,8 +216,9 @@ def detect_marker(image: np.ndarray, config: DetectorConfig | None = None) -> De
         # to the centroid than the others: then the centroid is biased and the rim fit is used.
         radii = np.hypot(outline[:, 0] - u, outline[:, 1] - v)
         if np.abs(radii - np.median(radii)).max() <= cfg.max_rim_deviation:
-            return Detection(True, u + x0, v + y0, area, float(np.sqrt(area / np.pi)), fill,
-                             'centroid', '', keep.size)
+            # One integer offset to the frame: (u + x0) + ou could round differently.
+            return Detection(True, u + (x0 + ou), v + (y0 + ov), area,
+                             float(np.sqrt(area / np.pi)), fill, 'centroid', '', keep.size)
         fill = min(fill, cfg.min_fill - 1e-3)  # quality below a whole marker's
 
     fit = _ransac_circle(outline.astype(float), tol=0.9, seed=int(area))
@@ -204,15 +240,15 @@ def detect_marker(image: np.ndarray, config: DetectorConfig | None = None) -> De
     ys, xs = np.nonzero(blob)
     if np.mean(np.hypot(xs - u, ys - v) <= r + 1.5) < 0.98:
         return _not_found('ambiguous: blobs not on one circle', keep.size, area)
-    return Detection(True, float(u) + x0, float(v) + y0, area, float(r + 0.5), float(frac * fill),
-                     'circle_fit', '', keep.size)
+    return Detection(True, float(u) + (x0 + ou), float(v) + (y0 + ov), area, float(r + 0.5),
+                     float(frac * fill), 'circle_fit', '', keep.size)
 
 
-def _crop(mask, stat):
-    """A component's bounding box of ``mask`` and its (u, v) offset."""
+def _crop(mask, stat, origin=(0, 0)):
+    """A component's bounding box of ``mask`` and its (u, v) offset (plus ``origin``)."""
     x, y = stat[cv2.CC_STAT_LEFT], stat[cv2.CC_STAT_TOP]
     w, h = stat[cv2.CC_STAT_WIDTH], stat[cv2.CC_STAT_HEIGHT]
-    return mask[y : y + h, x : x + w], (x, y)
+    return mask[y : y + h, x : x + w], (x + origin[0], y + origin[1])
 
 
 def _outline(mask, offset=(0, 0)):
@@ -319,3 +355,109 @@ def _ransac_circle(p, iters=60, tol=0.9, seed=0):
     ang = np.sort(np.arctan2(*(p[best] - c).T[::-1]))
     gaps = np.diff(np.r_[ang, ang[0] + 2 * np.pi])
     return c, r, int(best.sum()), float(2 * np.pi - gaps.max())
+
+
+# Beyond the marker's bounding box the pipeline reads a window of 8 px (_detect_in), and the
+# bounding box reaches a pixel past the radius.
+_WINDOW_PAD = 10
+
+# A region of interest below this many pixels of the frame saves nothing worth its bookkeeping.
+_MAX_REGION_SHARE = 0.5
+
+
+class MarkerTracker:
+    """:func:`detect_marker` on a region of interest around the previous detection.
+
+    The region is a square around the last centre, half-width ``radius + margin`` plus the
+    pipeline's working window, so a marker that moved at most ``margin`` px since the last frame
+    lies in it with everything the detector reads around it. The whole frame is searched (and the
+    result is :func:`detect_marker`'s) when there is no previous detection (the first frame, the
+    marker lost in the last one), when the automatic threshold is configured (it depends on the
+    whole frame), when the region would cover most of the frame, and whenever the region cannot
+    stand for the frame:
+
+    * any pixel above the threshold outside the region (the marker left it, a second marker or a
+      glint appeared: on the whole frame these make a different marker, an ambiguous or a
+      refused frame) -- the thresholded frame is counted, a pass far cheaper than the labelling;
+    * no marker found in the region;
+    * the marker's working window cut by the region's border (not by the frame's).
+
+    With every above-threshold pixel in the region the region's components are the frame's, in
+    the same order, and the detector reads the same pixels around them: the detection is the one
+    :func:`detect_marker` returns for the whole frame, to the bit.
+
+    Parameters
+    ----------
+    config : DetectorConfig, optional
+    margin : float, optional
+        Largest plausible motion of the marker's centre between two frames [px]; 0 searches every
+        frame whole.
+
+    Attributes
+    ----------
+    last : Detection or None
+        The previous frame's detection when it found the marker.
+    region_frames, full_frames : int
+        Frames answered from the region and from a whole-frame search.
+    """
+
+    def __init__(self, config: DetectorConfig | None = None, margin: float = 24.0) -> None:
+        if not (math.isfinite(margin) and margin >= 0.0):
+            raise ValueError(f'MarkerTracker: margin must be a finite number >= 0 px, got '
+                             f'{margin!r}')
+        self.config = config or DetectorConfig()
+        self.margin = float(margin)
+        self.last: Detection | None = None
+        self.region_frames = 0
+        self.full_frames = 0
+
+    def reset(self) -> None:
+        """Forget the previous detection: the next frame is searched whole."""
+        self.last = None
+
+    def region(self, shape: tuple[int, int]) -> tuple[int, int, int, int] | None:
+        """The region ``(u0, v0, u1, v1)`` [px, end exclusive] to search next in a frame of
+        ``shape`` (H, W), or None for the whole frame."""
+        last = self.last
+        if last is None or self.margin <= 0.0 or self.config.threshold == 0:
+            return None
+        h, w = shape
+        half = math.ceil(last.radius + self.margin) + _WINDOW_PAD
+        u, v = int(round(last.u)), int(round(last.v))
+        u0, v0 = max(u - half, 0), max(v - half, 0)
+        u1, v1 = min(u + half + 1, w), min(v + half + 1, h)
+        if u0 >= u1 or v0 >= v1 or (u1 - u0) * (v1 - v0) > _MAX_REGION_SHARE * h * w:
+            return None
+        return u0, v0, u1, v1
+
+    def detect(self, image: np.ndarray) -> Detection:
+        """The marker in one frame (mono8, shape (H, W)); see the class for where it looks.
+
+        Returns
+        -------
+        Detection
+            As :func:`detect_marker` on the whole frame.
+        """
+        img = _mono8(image)
+        box = self.region(img.shape)
+        det = None
+        if box is not None:
+            thr, mask = _fixed_threshold(img, self.config)
+            u0, v0, u1, v1 = box
+            sub = mask[v0:v1, u0:u1]
+            inside = cv2.countNonZero(sub)
+            if inside and inside == cv2.countNonZero(mask):
+                det = _detect_in(img[v0:v1, u0:u1], sub, thr, self.config, (u0, v0), img.shape)
+                if not det.found:
+                    det = None
+            if det is None:
+                # The frame's own threshold pass again would be the same mask.
+                det = _detect_in(img, mask, thr, self.config)
+                self.full_frames += 1
+            else:
+                self.region_frames += 1
+        else:
+            det = detect_marker(img, self.config)
+            self.full_frames += 1
+        self.last = det if det.found else None
+        return det
