@@ -365,6 +365,13 @@ _WINDOW_PAD = 10
 _MAX_REGION_SHARE = 0.5
 
 
+def _brightest_outside(img, box):
+    """Largest grey level of ``img`` outside ``box`` = (u0, v0, u1, v1), 0 if there is none."""
+    u0, v0, u1, v1 = box
+    parts = (img[:v0], img[v1:], img[v0:v1, :u0], img[v0:v1, u1:])
+    return max(int(part.max()) if part.size else 0 for part in parts)
+
+
 class MarkerTracker:
     """:func:`detect_marker` on a region of interest around the previous detection.
 
@@ -376,9 +383,9 @@ class MarkerTracker:
     whole frame), when the region would cover most of the frame, and whenever the region cannot
     stand for the frame:
 
-    * any pixel above the threshold outside the region (the marker left it, a second marker or a
-      glint appeared: on the whole frame these make a different marker, an ambiguous or a
-      refused frame) -- the thresholded frame is counted, a pass far cheaper than the labelling;
+    * any pixel at or above the threshold outside the region (the marker left it, a second marker
+      or a glint appeared: on the whole frame these make a different marker, an ambiguous or a
+      refused frame) -- one pass for the brightest pixel there, far cheaper than the labelling;
     * no marker found in the region;
     * the marker's working window cut by the region's border (not by the frame's).
 
@@ -442,17 +449,16 @@ class MarkerTracker:
         box = self.region(img.shape)
         det = None
         if box is not None:
-            thr, mask = _fixed_threshold(img, self.config)
             u0, v0, u1, v1 = box
-            sub = mask[v0:v1, u0:u1]
-            inside = cv2.countNonZero(sub)
-            if inside and inside == cv2.countNonZero(mask):
-                det = _detect_in(img[v0:v1, u0:u1], sub, thr, self.config, (u0, v0), img.shape)
+            if _brightest_outside(img, box) < self.config.threshold:
+                # Thresholding is per pixel: the region's mask is the frame's mask cut out.
+                crop = img[v0:v1, u0:u1]
+                thr, sub = _fixed_threshold(crop, self.config)
+                det = _detect_in(crop, sub, thr, self.config, (u0, v0), img.shape)
                 if not det.found:
                     det = None
             if det is None:
-                # The frame's own threshold pass again would be the same mask.
-                det = _detect_in(img, mask, thr, self.config)
+                det = detect_marker(img, self.config)
                 self.full_frames += 1
             else:
                 self.region_frames += 1
