@@ -36,7 +36,7 @@ from pendulum_vision.core.calibration import (
     CalibrationError,
     CalibrationStore,
 )
-from pendulum_vision.core.detection import Detection, DetectorConfig, detect_marker
+from pendulum_vision.core.detection import Detection, DetectorConfig, MarkerTracker
 
 PARAMETERS = [
     ParameterSpec('calibration_file', '', 'calibration YAML loaded at start and written by the '
@@ -44,6 +44,12 @@ PARAMETERS = [
     ParameterSpec('model', 'affine', 'default model of the calibrate service', choices=MODELS),
     ParameterSpec('min_points', 3, 'fewest points the calibrate service accepts (25 by the '
                   'paper)', range=(3, math.inf)),
+    # A falling rod's tip reaches ~4 m/s (0.5 m rod, upright to horizontal): 16 px per frame at
+    # the camera's default 200 Hz and 800 px per metre (f = 800 px, 1 m above the tip), 32 px at
+    # the experiment's 100 Hz (docs/vision.md).
+    ParameterSpec('roi_margin', 32.0, 'largest plausible motion of the marker between two '
+                  'frames [px]: the search region around the last detection (0: search every '
+                  'frame whole)', range=(0.0, 10000.0), runtime=True),
 ]
 # The detector's tunables the node exposes, with the units and ranges DetectorConfig enforces.
 _DETECTOR_NAMES = ('threshold', 'min_area', 'max_area', 'ambiguity_ratio', 'merge_radius',
@@ -70,6 +76,7 @@ class VisionNode(Node):
         super().__init__('vision', **kwargs)
         declare_all(self, PARAMETERS + DETECTOR_PARAMETERS)
         self._config = self._detector_config({})  # ValueError: one line, exit 2 (run_node)
+        self._tracker = MarkerTracker(self._config, self.get_parameter('roi_margin').value)
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         self.store = CalibrationStore()
@@ -110,6 +117,7 @@ class VisionNode(Node):
 
     def _on_set_parameters(self, params):
         overrides = {}
+        margin = self._tracker.margin
         for p in params:
             if p.name in _DETECTOR_PARAMS:
                 default = _DETECTOR_PARAMS[p.name]
@@ -120,18 +128,30 @@ class VisionNode(Node):
                 return SetParametersResult(successful=False, reason=f'model must be in {MODELS}')
             elif p.name == 'min_points' and (p.type_ != Parameter.Type.INTEGER or p.value < 3):
                 return SetParametersResult(successful=False, reason='min_points must be int >= 3')
+            elif p.name == 'roi_margin':
+                if (p.type_ not in (Parameter.Type.INTEGER, Parameter.Type.DOUBLE)
+                        or not (math.isfinite(p.value) and p.value >= 0.0)):
+                    return SetParametersResult(successful=False,
+                                               reason='roi_margin must be a number >= 0 px')
+                margin = float(p.value)
         try:
             config = self._detector_config(overrides)
         except (ValueError, TypeError) as exc:
             return SetParametersResult(successful=False, reason=str(exc))
         self._config = config
+        # A new tracker: the next frame is searched whole with the new settings.
+        self._tracker = MarkerTracker(config, margin)
         return SetParametersResult(successful=True)
 
     # -- callbacks ------------------------------------------------------------------------------
 
     def process(self, img: np.ndarray) -> tuple[Detection, tuple[float, float] | None]:
-        """Detect and map one frame; returns (detection, (x, y) or None)."""
-        det = detect_marker(img, self._config)
+        """Detect and map one frame; returns (detection, (x, y) or None).
+
+        The marker is tracked (:class:`MarkerTracker`, ``roi_margin``): frames are searched in a
+        region around the previous detection, with the whole-frame result.
+        """
+        det = self._tracker.detect(img)
         cal = self.store.active
         if not det.found or cal is None:
             return det, None

@@ -60,5 +60,15 @@ def test_image_to_tip(tmp_path, private_ros_domain):
         assert cal is None and 'collinear' in message and node.store.active is not None
         res = node.set_parameters([Parameter('threshold', value=300)])
         assert not res[0].successful
+        # The marker is tracked in a region around the last detection, whole-frame results.
+        assert node.get_parameter('roi_margin').value == 32.0
+        assert not node.set_parameters([Parameter('roi_margin', value=-1.0)])[0].successful
+        assert node.set_parameters([Parameter('roi_margin', value=20.0)])[0].successful
+        assert node._tracker.margin == 20.0 and node._tracker.last is None
+        moved = cam.render((0.052, -0.031, 0.0), np.random.default_rng(1))
+        first, _ = node.process(img)
+        second, xy = node.process(moved)
+        assert first.found and second.found and node._tracker.region_frames == 1
+        assert_allclose(xy, (0.052, -0.031), atol=2e-4)
     finally:
         rclpy.shutdown(context=context)
