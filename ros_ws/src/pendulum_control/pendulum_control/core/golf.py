@@ -486,8 +486,8 @@ class GolfSwing:
                 # At rest the three-valued sign is silent: one period of kick starts the swing.
                 f_pump = a_max
             else:
-                f_pump = energy_law.furuta_pump_acceleration(x, self.model, self.E_ref,
-                                                             cfg.k_e, a_max)
+                # furuta_pump_acceleration with the energy already at hand.
+                f_pump = -energy_law.energy_pump(E, self.E_ref, x[1], x[3], cfg.k_e, a_max)
             f = f_pump + self._pd_accel(wrap(x[0] - park), x[2], cfg.park_kp, cfg.park_kd)
             self._rho = self.scaling.rho(E, self.E_ref, wrap(x[0] - park), x[2])
             u = self._torque(x, f)

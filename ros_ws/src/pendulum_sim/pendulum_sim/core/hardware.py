@@ -202,7 +202,12 @@ class SimulatedPlant(HardwareInterface):
         # The command is kept as a tuple of floats: the plant only reads it back entry by
         # entry, and the clip on floats is np.clip's result without its per-call cost.
         m = self.max_effort
-        u = tuple(min(max(v, -m), m) for v in validate_effort(effort, self.n_inputs).tolist())
+        if (type(effort) is tuple and len(effort) == self.n_inputs
+                and all(type(v) is float and math.isfinite(v) for v in effort)):
+            values = effort  # what a controller core answers: no array needed to check it
+        else:
+            values = validate_effort(effort, self.n_inputs).tolist()
+        u = tuple(min(max(v, -m), m) for v in values)
         if (self.imperfections.command_drop_probability > 0.0
                 and self._rng.random() < self.imperfections.command_drop_probability):
             self.dropped += 1
