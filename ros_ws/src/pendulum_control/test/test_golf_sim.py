@@ -97,3 +97,22 @@ def test_follow_through_comes_to_rest_hanging():
     for x in (r.x[np.searchsorted(r.t, t_done)], r.x[-1]):
         assert abs(wrap(x[1] - np.pi)) < 0.05
         assert abs(x[2]) < 0.05 and abs(x[3]) < 0.05
+
+
+
+def test_the_status_log_is_the_machines_status_after_each_step(monkeypatch):
+    """The status dicts are built when read; each is what GolfSwing.status() said then."""
+    from pendulum_control.core.golf import GolfSwing
+    steps = []
+    step = GolfSwing.step
+
+    def step_and_status(self, t, x):
+        u = step(self, t, x)
+        steps.append(self.status())
+        return u
+
+    monkeypatch.setattr(GolfSwing, 'step', step_and_status)
+    r = simulate_golf(P, CFG, t_max=0.3)
+    assert len(r.status) == len(r.t) == len(steps)
+    assert list(r.status) == steps and r.status[2:4] == steps[2:4]
+    assert r.status[-1] == r.machine.status()
