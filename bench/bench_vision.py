@@ -85,7 +85,7 @@ def main(argv=None):
         step.append(np.hypot(*np.diff(track, axis=0)[both].T))
     step = np.concatenate(step)
     config = DetectorConfig()
-    tracked, whole, mismatches = [], [], 0
+    tracked, whole, from_region, mismatches = [], [], [], 0
     tracker = MarkerTracker(config, args.margin)
     for i, (frames, _) in enumerate(runs):
         # A new run is a new sequence: the tracker starts from nothing.
@@ -94,11 +94,13 @@ def main(argv=None):
             if first:
                 dets = []
                 for img in frames:
+                    n = tracker.region_frames
                     t0 = time.perf_counter()
                     d = tracker.detect(img)
                     if d.found:
                         cal.to_workspace(d.u, d.v)
                     tracked.append(time.perf_counter() - t0)
+                    from_region.append(tracker.region_frames > n)
                     dets.append(d)
             else:
                 ref = []
@@ -119,6 +121,9 @@ def main(argv=None):
         'tracking': {**_stats(np.asarray(tracked) * 1e3),
                      'region_frames': tracker.region_frames,
                      'full_frames': tracker.full_frames},
+        'tracking_frames_from_region': _stats(np.asarray(tracked)[from_region] * 1e3),
+        'tracking_frames_searched_whole': _stats(
+            np.asarray(tracked)[~np.asarray(from_region)] * 1e3),
         'baseline_full_frame_detect_marker': _stats(np.asarray(whole) * 1e3),
         'detections_differing_from_full_frame': int(mismatches),
         'loadavg': loadavg(),
@@ -142,6 +147,11 @@ def print_result(res, log=print):
     b = res['baseline_full_frame_detect_marker']
     log(f"  {'tracking, roi_margin ' + format(res['roi_margin_px'], 'g') + ' px':<44} "
         f"{tr['mean_ms']:7.3f} {tr['p50_ms']:7.3f} {tr['p99_ms']:7.3f} {tr['max_ms']:7.3f}")
+    for name, key in (('  of which frames from the region', 'tracking_frames_from_region'),
+                      ('  of which frames searched whole', 'tracking_frames_searched_whole')):
+        r = res[key]
+        log(f"  {name:<44} {r['mean_ms']:7.3f} {r['p50_ms']:7.3f} {r['p99_ms']:7.3f} "
+            f"{r['max_ms']:7.3f}")
     log(f"  {'baseline: detect_marker on the whole frame':<44} {b['mean_ms']:7.3f} "
         f"{b['p50_ms']:7.3f} {b['p99_ms']:7.3f} {b['max_ms']:7.3f}")
     log(f"  tracking: {tr['region_frames']} frames from the region, {tr['full_frames']} searched "
