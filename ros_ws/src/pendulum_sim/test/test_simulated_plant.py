@@ -47,3 +47,14 @@ def test_efforts_of_a_multi_input_model_land_on_the_actuated_joints():
     effort = hw.applied_effort
     assert effort[list(model.ACTUATED)].tolist() == [3.0, -20.0]
     assert effort.sum() == -17.0
+
+
+def test_an_actuated_joint_after_a_passive_one_gets_its_effort():
+    from types import SimpleNamespace
+    model = SimpleNamespace(NAME='test', JOINT_NAMES=('passive', 'motor'), ACTUATED=(1,),
+                            default_initial_state=lambda: np.zeros(4),
+                            dynamics=lambda t, x, u, p: np.zeros(4))
+    hw = SimulatedPlant(model, None, 0.01, 2.0)
+    hw.write((5.0,))
+    hw.advance()
+    assert hw.applied_effort.tolist() == [0.0, 2.0]

@@ -170,6 +170,9 @@ class SimulatedPlant(HardwareInterface):
         self.joint_names = tuple(model.JOINT_NAMES)
         self.actuated = tuple(model.ACTUATED)
         self._n = len(self.joint_names)
+        # Actuated joints first (every model here): the effort vector is the command padded.
+        m = len(self.actuated)
+        self._effort_tail = (0.0,) * (self._n - m) if self.actuated == tuple(range(m)) else None
         self._rng = np.random.default_rng(self.imperfections.seed)
         self.params = self._mismatched(params)
         self._delay_ticks = int(round(self.imperfections.actuation_delay / self.period))
@@ -267,6 +270,8 @@ class SimulatedPlant(HardwareInterface):
     @property
     def applied_effort(self) -> np.ndarray:
         """Effort on every joint in the last step [N m] (zeros on passive joints)."""
+        if self._effort_tail is not None:
+            return np.array(self._applied + self._effort_tail)
         effort = [0.0] * self._n
         for joint, value in zip(self.actuated, self._applied, strict=True):
             effort[joint] = value
