@@ -127,3 +127,11 @@ def test_the_automatic_threshold_searches_every_frame_whole(sequence):
 def test_a_bad_margin_is_refused(margin):
     with pytest.raises(ValueError, match='margin'):
         MarkerTracker(margin=margin)
+
+
+def test_a_previous_detection_without_a_position_is_searched_whole(sequence):
+    frames, _ = sequence
+    tracker = MarkerTracker()
+    tracker.last = Detection(True, math.nan, 10.0, radius=8.0)
+    assert tracker.region(frames[40].shape) is None
+    assert same(tracker.detect(frames[40]), detect_marker(frames[40]))

@@ -36,7 +36,12 @@ from pendulum_vision.core.calibration import (
     CalibrationError,
     CalibrationStore,
 )
-from pendulum_vision.core.detection import Detection, DetectorConfig, MarkerTracker
+from pendulum_vision.core.detection import (
+    DEFAULT_ROI_MARGIN,
+    Detection,
+    DetectorConfig,
+    MarkerTracker,
+)
 
 PARAMETERS = [
     ParameterSpec('calibration_file', '', 'calibration YAML loaded at start and written by the '
@@ -44,12 +49,11 @@ PARAMETERS = [
     ParameterSpec('model', 'affine', 'default model of the calibrate service', choices=MODELS),
     ParameterSpec('min_points', 3, 'fewest points the calibrate service accepts (25 by the '
                   'paper)', range=(3, math.inf)),
-    # A falling rod's tip reaches ~4 m/s (0.5 m rod, upright to horizontal): 16 px per frame at
-    # the camera's default 200 Hz and 800 px per metre (f = 800 px, 1 m above the tip), 32 px at
-    # the experiment's 100 Hz (docs/vision.md).
-    ParameterSpec('roi_margin', 32.0, 'largest plausible motion of the marker between two '
-                  'frames [px]: the search region around the last detection (0: search every '
-                  'frame whole)', range=(0.0, 10000.0), runtime=True),
+    # The default's derivation is DEFAULT_ROI_MARGIN's (docs/vision.md): a falling tip at the
+    # spherical experiment's 100 Hz.
+    ParameterSpec('roi_margin', DEFAULT_ROI_MARGIN, 'largest plausible motion of the marker '
+                  'between two frames [px]: the search region around the last detection (0: '
+                  'search every frame whole)', range=(0.0, 10000.0), runtime=True),
 ]
 # The detector's tunables the node exposes, with the units and ranges DetectorConfig enforces.
 _DETECTOR_NAMES = ('threshold', 'min_area', 'max_area', 'ambiguity_ratio', 'merge_radius',

@@ -361,8 +361,14 @@ def _ransac_circle(p, iters=60, tol=0.9, seed=0):
 # bounding box reaches a pixel past the radius.
 _WINDOW_PAD = 10
 
-# A region of interest below this many pixels of the frame saves nothing worth its bookkeeping.
+# A region covering more of the frame than this share saves nothing worth its bookkeeping: the
+# frame is searched whole instead.
 _MAX_REGION_SHARE = 0.5
+
+# [px] A 0.5 m rod's tip falling from upright reaches ~4 m/s: 16 px per frame at the camera
+# node's default 200 Hz and 800 px per metre (f = 800 px, 1 m above the tip plane), 32 px at the
+# spherical experiment's 100 Hz (docs/vision.md).
+DEFAULT_ROI_MARGIN = 32.0
 
 
 def _brightest_outside(img, box):
@@ -408,7 +414,8 @@ class MarkerTracker:
         Frames answered from the region and from a whole-frame search.
     """
 
-    def __init__(self, config: DetectorConfig | None = None, margin: float = 24.0) -> None:
+    def __init__(self, config: DetectorConfig | None = None,
+                 margin: float = DEFAULT_ROI_MARGIN) -> None:
         if not (math.isfinite(margin) and margin >= 0.0):
             raise ValueError(f'MarkerTracker: margin must be a finite number >= 0 px, got '
                              f'{margin!r}')
@@ -427,6 +434,8 @@ class MarkerTracker:
         ``shape`` (H, W), or None for the whole frame."""
         last = self.last
         if last is None or self.margin <= 0.0 or self.config.threshold == 0:
+            return None
+        if not all(map(math.isfinite, (last.u, last.v, last.radius))):
             return None
         h, w = shape
         half = math.ceil(last.radius + self.margin) + _WINDOW_PAD
