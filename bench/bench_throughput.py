@@ -1,23 +1,28 @@
-"""Benchmark 3: throughput: a lockstep golf shot through ROS, and the core model without ROS.
+"""Benchmark 3: throughput: a lockstep golf shot through the stack, and the loop without ROS.
 
-Usage: python bench/bench_throughput.py [--sim-seconds 7] [--batch 20000] [--out result.json]
+Usage: python bench/bench_throughput.py [--repeats 2] [--sim-seconds 7] [--batch 20000]
+[--out result.json]
 
-* lockstep: plant (``clock_mode:=lockstep``) and controller (``autostart:=true``) as processes
-  with config/golf.yaml on a private domain; simulated seconds per wall second from the plant's
-  ``~/status`` tick counter, from the first tick until ``--sim-seconds`` of plant time (the
-  swing to the impact at ~6.3 s). Baseline in the same run: the same closed loop without ROS
+* lockstep through the stack: ``experiment golf --clock lockstep --record X.mcap`` as a user
+  runs it (plant, controller, recorder, orchestrator), distributed and ``--composed``,
+  alternated, on a private domain; the plant time over the goal per wall second from the
+  summary's ``timing`` (start-up excluded), and what the recording lost (must be nothing).
+* the offline closed loop: the same shot without ROS
   (``pendulum_control.core.golf_sim.simulate_golf``, one process: the loop the nodes share,
   ``core.loop.run_closed_loop`` with the plant node's ``SimulatedPlant`` and ball and the
-  controller node's ``GolfController``).
+  controller node's ``GolfController``), best of the repeats.
 * core: pendulum-steps (one RK4 step of one pendulum) per second of the numpy model as written
   (``integrate.rk4_step(furuta.dynamics)``, the baseline), of the scalar form the plant uses, and
   of the vectorised batch (``core/batch.py``) in one process and in one process per core.
 """
 
 import argparse
+import json
 import multiprocessing
 import os
 import pathlib
+import statistics
+import subprocess
 import sys
 import tempfile
 import time
@@ -33,52 +38,45 @@ PARAMS = ROOT / 'ros_ws/src/pendulum_bringup/config/golf.yaml'
 DT = 0.0015
 
 
-def lockstep_shot(sim_seconds, timeout=120.0, domain=None):
-    from pendulum_bringup.processes import NodeProcess
-    from pendulum_msgs.msg import PlantStatus
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
+def lockstep_experiment(composed: bool, tmp: pathlib.Path, domain: int) -> dict:
+    """One recorded lockstep golf shot through the stack, as a user runs it.
 
-    os.environ['ROS_DOMAIN_ID'] = str(domain or os.environ.get('BENCH_ROS_DOMAIN_ID', 172))
-    tmp = pathlib.Path(tempfile.mkdtemp(prefix='bench-lockstep-'))
-    common = ['--params-file', str(PARAMS)]
-    nodes = [NodeProcess('plant', 'pendulum_sim', 'plant',
-                         [*common, '-p', 'clock_mode:=lockstep', '-p', 'status_rate:=20.0'], tmp),
-             NodeProcess('controller', 'pendulum_control', 'controller',
-                         [*common, '-p', 'autostart:=true'], tmp)]
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    node = rclpy.create_node('bench_lockstep', context=context)
-    ex = SingleThreadedExecutor(context=context)
-    ex.add_node(node)
-    samples = []
-    node.create_subscription(PlantStatus, '/plant/status',
-                             lambda m: samples.append((time.perf_counter(), m.ticks)), 10)
+    ``experiment golf --clock lockstep --record X.mcap --summary S.json --quiet`` (plus
+    ``--composed``): the summary's ``timing`` gives the plant time over the goal against the wall
+    time it took (processes and discovery excluded); the recording must have lost nothing.
+    """
+    from pendulum_bag.core.info import bag_info
+    tag = 'composed' if composed else 'distributed'
+    bag, summary = tmp / f'{tag}_{time.monotonic_ns()}.mcap', tmp / f'{tag}.json'
+    cmd = ['experiment', 'golf', '--clock', 'lockstep', '--record', str(bag),
+           '--summary', str(summary), '--quiet', *(['--composed'] if composed else [])]
     load0 = loadavg()
-    target = int(round(sim_seconds / DT))
-    for n in nodes:
-        n.start()
-    t0 = time.monotonic()
-    try:
-        while time.monotonic() - t0 < timeout:
-            ex.spin_once(timeout_sec=0.05)
-            if samples and samples[-1][1] >= target:
-                break
-    finally:
-        for n in nodes:
-            n.stop()
-        ex.shutdown()
-        node.destroy_node()
-        rclpy.shutdown(context=context)
-    moving = [(t, k) for t, k in samples if k > 0]
-    if len(moving) < 2:
-        return {'error': 'the plant did not step', 'logs': str(tmp)}
-    (ta, ka), (tb, kb) = moving[0], moving[-1]
-    sim = (kb - ka) * DT
-    wall = tb - ta
-    return {'sim_seconds': sim, 'wall_seconds': wall, 'realtime_factor': sim / wall,
-            'wall_per_tick_ms': wall / (kb - ka) * 1e3, 'reached_target': kb >= target,
-            'loadavg_before': load0, 'loadavg_after': loadavg(), 'logs': str(tmp)}
+    env = {**os.environ, 'ROS_DOMAIN_ID': str(domain)}
+    done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=300)
+    if done.returncode != 0 or not summary.exists():
+        return {'mode': tag, 'error': f'exit {done.returncode}: {done.stderr.strip()[-300:]}'}
+    s = json.loads(summary.read_text())
+    lost = {t: i.lost for t, i in bag_info(bag).topics.items() if i.lost}
+    timing = s['timing']
+    return {'mode': tag, 'success': s['success'], 'realtime_factor': timing['real_time_factor'],
+            'sim_seconds': timing['simulated_s'], 'wall_seconds': timing['simulated_over_wall_s'],
+            'recorded_lost': lost, 'loadavg_before': load0, 'loadavg_after': loadavg()}
+
+
+def lockstep_through_stack(repeats: int) -> dict:
+    """Distributed and composed lockstep shots, alternated; the median factor of each."""
+    domain = int(os.environ.get('BENCH_ROS_DOMAIN_ID', 172))
+    tmp = pathlib.Path(tempfile.mkdtemp(prefix='bench-lockstep-'))
+    runs = []
+    for _ in range(repeats):
+        for composed in (False, True):
+            runs.append(lockstep_experiment(composed, tmp, domain))
+    out = {'runs': runs, 'logs': str(tmp)}
+    for mode in ('distributed', 'composed'):
+        factors = [r['realtime_factor'] for r in runs
+                   if r['mode'] == mode and r.get('success') and r.get('realtime_factor')]
+        out[mode] = statistics.median(factors) if factors else None
+    return out
 
 
 def offline_closed_loop(sim_seconds):
@@ -142,7 +140,8 @@ def core_batch(n, steps, workers=1):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument('--sim-seconds', type=float, default=7.0)
+    ap.add_argument('--sim-seconds', type=float, default=7.0, help='offline loop [s]')
+    ap.add_argument('--repeats', type=int, default=2, help='runs of each lockstep mode')
     ap.add_argument('--batch', type=int, default=20000)
     ap.add_argument('--steps', type=int, default=100)
     ap.add_argument('--out', default=None)
@@ -151,8 +150,10 @@ def main(argv=None):
     res = {'machine': {'cores': os.cpu_count(), 'python': sys.version.split()[0],
                        'numpy': np.__version__}}
     if not args.skip_ros:
-        res['lockstep_ros'] = lockstep_shot(args.sim_seconds)
-    res['offline_closed_loop_baseline'] = offline_closed_loop(args.sim_seconds)
+        res['lockstep_stack'] = lockstep_through_stack(args.repeats)
+    loops = [offline_closed_loop(args.sim_seconds) for _ in range(args.repeats)]
+    res['offline_closed_loop'] = min(loops, key=lambda r: r['wall_seconds'])
+    res['offline_closed_loop']['runs'] = [round(r['realtime_factor'], 2) for r in loops]
     res['loadavg_core'] = loadavg()
     res['core_steps_per_s'] = {
         'numpy_model_baseline': _rate(core_numpy),
@@ -166,17 +167,21 @@ def main(argv=None):
 
 def print_result(res, log=print):
     log('Benchmark 3 - throughput')
-    ls = res.get('lockstep_ros')
+    ls = res.get('lockstep_stack')
     if ls:
-        if 'error' in ls:
-            log(f"  lockstep golf through ROS: {ls['error']} (logs {ls['logs']})")
-        else:
-            log(f"  lockstep golf through ROS        {ls['realtime_factor']:7.2f} x real time "
-                f"({ls['sim_seconds']:.2f} sim s in {ls['wall_seconds']:.2f} s, "
-                f"{ls['wall_per_tick_ms']:.3f} ms/tick, load {ls['loadavg_before']} -> "
-                f"{ls['loadavg_after']})")
-    b = res['offline_closed_loop_baseline']
-    log(f"  baseline: same loop without ROS  {b['realtime_factor']:7.2f} x real time")
+        log('  lockstep golf through the stack, recorded (x real time, plant time over the goal):')
+        for r in ls['runs']:
+            if 'error' in r:
+                log(f"    {r['mode']:<12} {r['error']}")
+            else:
+                shot = 'ok' if r['success'] else 'FAILED'
+                log(f"    {r['mode']:<12} {r['realtime_factor']:6.2f} x ({r['sim_seconds']:.2f} "
+                    f"sim s in {r['wall_seconds']:.2f} s), shot {shot}, "
+                    f"lost {r['recorded_lost'] or 0}, load {r['loadavg_before']}")
+        log(f"    median: distributed {ls['distributed']} x, composed {ls['composed']} x")
+    b = res['offline_closed_loop']
+    log(f"  the same shot on the offline closed loop (no ROS): {b['realtime_factor']:6.2f} x "
+        f"real time (best of {b['runs']})")
     log(f"  core pendulum-steps/s (load {res['loadavg_core']}):")
     for k, v in res['core_steps_per_s'].items():
         log(f'    {k:<36} {v:12.0f}')

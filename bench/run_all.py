@@ -1,9 +1,10 @@
 """Run the six benchmarks and write their figures to one JSON file.
 
 Usage: python bench/run_all.py [--out docs/benchmarks.json] [--runs 3] [--quick]
-(``make bench`` runs it in the stack's environment; about 3 minutes.)
+(``make bench`` runs it in the stack's environment; about 8 minutes.)
 
-1. tick and 2. loop latency share the realtime golf experiment, measured from its recording
+1. tick and 2. loop latency share the realtime golf experiment (distributed, then composed),
+measured from its recording
 beside the naive rclpy pair (bench/realtime_recorded.py);
 3. throughput (bench_throughput.py); 4. recording (bench_recording.py); 5. vision
 (bench_vision.py); 6. lossless lockstep recording (bench_lockstep_recording.py). Each table
@@ -42,10 +43,12 @@ def main(argv=None):
     print(f"machine: {res['machine']}")
     res['realtime_recorded'] = realtime_recorded.main(
         ['--runs', '1' if args.quick else str(args.runs)])
+    res['realtime_recorded_composed'] = realtime_recorded.main(
+        ['--runs', '1' if args.quick else str(args.runs), '--composed'])
     res['throughput'] = bench_throughput.main(
-        ['--sim-seconds', '3' if args.quick else '7'])
+        ['--sim-seconds', '3' if args.quick else '7', '--repeats', '1' if args.quick else '2'])
     res['recording'] = bench_recording.main(
-        ['--seconds', '2' if args.quick else '5'])
+        ['--seconds', '2' if args.quick else '10'])
     res['vision'] = bench_vision.main(['--frames', '200' if args.quick else '1000'])
     res['lockstep_recording'] = bench_lockstep_recording.main(
         ['--ticks', '1000' if args.quick else '3000', '--repeats', '1' if args.quick else '3'])

@@ -17,7 +17,10 @@ import pytest
 from std_msgs.msg import String, UInt32
 
 TOPIC = '/flush_probe'
-COUNT = 3000
+# Few enough to wait in the stopped reader's socket: a burst of thousands into a stopped reader
+# needs the writer's repair, and Fast DDS then delivered one sample fewer than it had
+# acknowledged in 8 of 36 runs (docs/recording.md): the middleware's loss, not the flush's.
+COUNT = 200
 
 
 @pytest.mark.slow
