@@ -22,7 +22,7 @@ holds the newest command from the topic.
 What a loop uses of the node: ``lock`` (a :class:`threading.Condition` guarding the rig and the
 gate), ``hw``, ``gate``, ``ticks``, ``loop_counts``, ``joint_pub``, ``impact_pub``, ``step()``,
 ``zero_effort()``, ``on_command()``, ``in_process`` and, for the realtime loop,
-``command_subscription`` and ``tick_trace``.
+``command_subscription``.
 """
 
 import gc
@@ -31,7 +31,7 @@ import threading
 import time
 from typing import TYPE_CHECKING
 
-from pendulum_common.core.stamps import set_from_nanoseconds, to_nanoseconds
+from pendulum_common.core.stamps import set_from_nanoseconds
 from pendulum_common.exclusive import ExclusiveSubscription
 from pendulum_common.qos import LOCKSTEP_STREAM_QOS, STREAM_PUBLISHER_QOS
 from pendulum_common.timing import (
@@ -50,7 +50,6 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from pendulum_sim.core.ball_station import ShotEvent
-from pendulum_sim.tick_trace import TickTrace
 
 if TYPE_CHECKING:  # the node module imports this one
     from pendulum_sim.plant_node import PlantNode
@@ -250,7 +249,6 @@ class RealtimeLoop(PlantLoop):
         self._gc = GcPolicy()
         self._commands = None
         self._waiter = None
-        self._trace = None
         self._deadline = 0
         self._epoch_ns = 0
         self._last = None
@@ -267,7 +265,6 @@ class RealtimeLoop(PlantLoop):
         if plant.command_subscription is not None:
             self._commands = ExclusiveSubscription(plant, plant.command_subscription)
             self._waiter = self._commands.acquire()
-        self._trace = TickTrace(plant.tick_trace) if plant.tick_trace else None
         self._gc.pause()
         self._deadline = time.perf_counter_ns() + self.period_ns
         self._epoch_ns = plant.get_clock().now().nanoseconds - plant.ticks * self.period_ns
@@ -278,8 +275,6 @@ class RealtimeLoop(PlantLoop):
             self._commands.release()
             self._commands = self._waiter = None
         self._gc.resume()
-        if self._trace is not None:
-            self._trace.save()
 
     def tick(self) -> bool:
         plant = self.plant
@@ -313,8 +308,6 @@ class RealtimeLoop(PlantLoop):
             stamp_ns = self._epoch_ns + plant.ticks * period
             state = self.state_message(stamp_ns)
             plant.joint_pub.publish(state)
-        if self._trace is not None:
-            self._trace.state(stamp_ns)
         if shot is not None:
             self.publish_shot(shot, stamp_ns)
         if plant.in_process is not None:
@@ -327,13 +320,11 @@ class RealtimeLoop(PlantLoop):
 
     def _take_commands(self) -> None:
         """Hand every waiting command to the node."""
-        waiter, trace, on_command = self._waiter, self._trace, self.plant.on_command
+        waiter, on_command = self._waiter, self.plant.on_command
         while True:
             msg = waiter.take()
             if msg is None:
                 return
-            if trace is not None:
-                trace.command(to_nanoseconds(msg.state_stamp))
             on_command(msg)
 
     def _await_commands(self, until_ns: int) -> None:

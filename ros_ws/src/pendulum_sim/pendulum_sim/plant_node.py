@@ -39,7 +39,6 @@ and the status.
 from collections.abc import Callable, Sequence
 import dataclasses
 import math
-import os
 import sys
 import threading
 import time
@@ -192,9 +191,6 @@ class PlantNode(LifecycleNode):
     Parameters
     ----------
     node_name : str, optional
-    tick_trace : str or os.PathLike, optional
-        The realtime loop writes a per-tick trace there (benchmarks only, see
-        :mod:`pendulum_sim.tick_trace`); ``None``: no trace.
     state_qos, clock_qos : QoSProfile, optional
         Publisher QoS of ``joint_states`` and ``/clock`` instead of the stack's
         (:mod:`pendulum_common.qos`), for benchmarks comparing QoS set-ups.
@@ -219,11 +215,9 @@ class PlantNode(LifecycleNode):
         ``joint_commands``, while configured in the distributed mode.
     """
 
-    def __init__(self, node_name: str = 'plant', *, tick_trace: str | os.PathLike | None = None,
-                 state_qos: QoSProfile | None = None, clock_qos: QoSProfile | None = None,
-                 **kwargs: Any) -> None:
+    def __init__(self, node_name: str = 'plant', *, state_qos: QoSProfile | None = None,
+                 clock_qos: QoSProfile | None = None, **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
-        self.tick_trace = tick_trace
         self.clock_qos = clock_qos or CLOCK_QOS
         self._state_qos = state_qos
         declare_all(self, PARAMETERS)
