@@ -14,7 +14,6 @@ the drain after it): as a share of one core, and per message received.
 import argparse
 import os
 import pathlib
-import signal
 import subprocess
 import sys
 import tempfile
@@ -24,7 +23,7 @@ import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / 'bench'))
-from bench_common import cpu_seconds, loadavg, report  # noqa: E402
+from bench_common import cpu_seconds, loadavg, report, stop_process  # noqa: E402
 
 
 def one_rate(rate, seconds, tmp):
@@ -78,11 +77,7 @@ def one_rate(rate, seconds, tmp):
     cpu_s = cpu_seconds(rec.process.pid) - cpu0
     count_cpu_s = cpu_seconds(count.pid) - count_cpu0
     rec.stop()
-    count.send_signal(signal.SIGINT)
-    try:
-        count.wait(15)
-    except subprocess.TimeoutExpired:
-        count.kill()
+    stop_process(count)
     node.destroy_node()
     rclpy.shutdown(context=context)
     info = bag_info(out)

@@ -29,13 +29,12 @@ import json
 import os
 import pathlib
 import platform
-import signal
 import subprocess
 import sys
 import tempfile
 import time
 
-from bench_common import loadavg, report
+from bench_common import loadavg, report, stop_process
 import loop_metrics
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -82,17 +81,6 @@ def measure(bag: str | pathlib.Path) -> dict:
     return out
 
 
-def _stop(proc: subprocess.Popen) -> int | None:
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(15)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-    return proc.returncode
-
-
 def run_once(tmp: pathlib.Path, env: dict[str, str], composed: bool = False,
              log: Callable[[str], None] = print) -> dict:
     """One experiment with the naive pair beside it; the figures and the experiment's own."""
@@ -114,7 +102,7 @@ def run_once(tmp: pathlib.Path, env: dict[str, str], composed: bool = False,
                                   timeout=EXPERIMENT_TIMEOUT_S).returncode
         wall = time.monotonic() - t0
     finally:
-        naive_codes = {role: _stop(p) for role, p in naive.items()}
+        naive_codes = {role: stop_process(p) for role, p in naive.items()}
     result = {'experiment_exit': code, 'experiment_wall_s': round(wall, 2),
               'naive_exit_codes': naive_codes, 'logs': str(tmp)}
     if summary.exists():
