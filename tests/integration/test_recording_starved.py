@@ -122,7 +122,9 @@ def test_a_recorder_that_lost_messages_says_so(ros_env, tmp_path):
     publisher keeps loses the oldest; it counts them per topic, live, in the file, on exit."""
     bag = tmp_path / 'lossy.mcap'
     logs = tmp_path / 'logs'
-    domain = node_env(ros_env)
+    # Over UDP, as this test ran green in every earlier run: over shared memory one full suite
+    # in six timed out waiting for the loss event (not diagnosed; docs/recording.md).
+    domain = {**node_env(ros_env), 'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4'}
     node = ros_env.node('starver')
     plant_status, recorder_status = [], []
     node.create_subscription(PlantStatus, 'plant/status', plant_status.append, STATE_QOS)
